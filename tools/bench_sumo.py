@@ -18,7 +18,7 @@ from marvel_sumo.engine.sumo import SumoEngine
 from marvel_sumo.network import open_network
 from marvel_sumo.policies import PolicySpec
 from marvel_sumo.scenario import CostModel, team_scenario
-from marvel_sumo.sumo.benchmark import conversion_time, overhead, stepping_rate
+from marvel_sumo.bench.sumo import conversion_time, overhead, stepping_rate
 from marvel_sumo.sumo.convert import convert_network
 
 NETWORKS = ("illustrative", "SiouxFalls", "Anaheim", "Winnipeg", "Barcelona",

@@ -1,23 +1,108 @@
-"""`marvel-sumo bench`: print the core engine's speed and memory figures."""
+"""`marvel-sumo bench`: engine speed figures (the default), the paper-scale suite and its report.
+
+    marvel-sumo bench [--networks ...] [--policy P] [--episodes N] [--json]   # core speed (as before)
+    marvel-sumo bench suite -o DIR [--networks ...] [--cases N] [--episodes N] [--workers N]
+                            [--quick] [--policies ...] [--sumo] [--report DIR]
+    marvel-sumo bench report DIR [--report DIR]      # rewrite the report from the cells on disk
+"""
 
 from __future__ import annotations
 
 import os
+from pathlib import Path
 
-from marvel_sumo.benchmarks import core_benchmark
 from marvel_sumo.cli.common import print_json
+from marvel_sumo.errors import MarvelError
 
 
 def register(sub) -> None:
-    parser = sub.add_parser("bench", help="measure engine speed and memory (prints figures)")
+    parser = sub.add_parser("bench", help="engine speed figures; `bench suite`: the paper's "
+                            "comparison and its report")
     parser.add_argument("--networks", nargs="+", default=["SiouxFalls", "Winnipeg"])
     parser.add_argument("--policy", default="let")
     parser.add_argument("--episodes", type=int, default=10_000)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
-    parser.set_defaults(func=run)
+    parser.set_defaults(func=run_core)
+    family = parser.add_subparsers(dest="bench_command", metavar="{suite,report}")
+    _register_suite(family)
+    _register_report(family)
 
 
-def run(args) -> int:
+def _register_suite(family) -> None:
+    from marvel_sumo.bench.suite import ALL_POLICIES, PAPER_NETWORKS, SuiteConfig
+    d = SuiteConfig()
+    p = family.add_parser("suite", help="every policy on the paper's networks, resumable; writes "
+                          "the cells and the report")
+    p.add_argument("-o", "--output", type=Path, required=True,
+                   help="the run's folder (cells/, cells.csv; resumes from what is there)")
+    p.add_argument("--networks", nargs="+", default=list(PAPER_NETWORKS))
+    p.add_argument("--cases", type=int, default=d.cases, help=f"team cases per network and tf "
+                   f"(default {d.cases})")
+    p.add_argument("--episodes", type=int, default=d.episodes,
+                   help=f"episodes per cell (default {d.episodes})")
+    p.add_argument("--scouts", type=int, default=d.scouts,
+                   help=f"scout missions per network (default {d.scouts})")
+    p.add_argument("--illustrative-episodes", type=int, default=d.illustrative_episodes)
+    p.add_argument("--policies", nargs="+", default=list(ALL_POLICIES))
+    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    p.add_argument("--seed", type=int, default=0, help="the seed teams are drawn from")
+    p.add_argument("--ablations", default=d.ablations,
+                   help="folder of <Network>_<variant>.pt ablation checkpoints")
+    p.add_argument("--sumo", action="store_true", help="also run a few cases in SUMO (slow)")
+    p.add_argument("--quick", action="store_true",
+                   help="SiouxFalls, 1 case per tf, 20 episodes (a few minutes)")
+    p.add_argument("--report", type=Path, default=None,
+                   help="folder for results.md and figures/ (default: the run's folder)")
+    p.add_argument("--no-progress", dest="progress", action="store_false")
+    p.set_defaults(func=run_suite)
+
+
+def _register_report(family) -> None:
+    p = family.add_parser("report", help="write results.md, figures and cells.csv from a run")
+    p.add_argument("folder", type=Path, help="a `bench suite` folder")
+    p.add_argument("--report", type=Path, default=None,
+                   help="folder for results.md and figures/ (default: the run's folder)")
+    p.set_defaults(func=run_report)
+
+
+def run_suite(args) -> int:
+    from marvel_sumo.bench.report import write_report
+    from marvel_sumo.bench.runner import run_cells
+    from marvel_sumo.bench.store import CellStore
+    from marvel_sumo.bench.suite import SuiteConfig, prepare_sumo, suite_cells
+    if args.workers < 1 or args.episodes < 1 or args.cases < 0:
+        raise MarvelError("--workers and --episodes must be at least 1, --cases at least 0")
+    chosen = dict(policies=tuple(args.policies), ablations=args.ablations, sumo=args.sumo,
+                  seed=args.seed)
+    if args.quick:
+        config = SuiteConfig.quick(**chosen)
+    else:
+        config = SuiteConfig(networks=tuple(args.networks), cases=args.cases,
+                             episodes=args.episodes, scouts=args.scouts,
+                             illustrative_episodes=args.illustrative_episodes, **chosen)
+    cells = suite_cells(config)
+    store = CellStore(args.output)
+    store.add_run(config.as_dict())
+    prepare_sumo(cells)
+    outcome = run_cells(cells, store, args.workers, progress=args.progress)
+    print(f"{outcome.computed} cells computed, {outcome.skipped} already on disk, in "
+          f"{args.output}")
+    path = write_report(store, args.report or args.output, cells)
+    print(f"report: {path}")
+    return 0
+
+
+def run_report(args) -> int:
+    from marvel_sumo.bench.report import write_report
+    from marvel_sumo.bench.store import CellStore
+    if not (args.folder / "cells").is_dir():
+        raise MarvelError(f"{args.folder}: not a `bench suite` folder (no cells/)")
+    print(f"report: {write_report(CellStore(args.folder), args.report or args.folder)}")
+    return 0
+
+
+def run_core(args) -> int:
+    from marvel_sumo.bench.core import core_benchmark
     # One core, as the targets are stated (numpy's BLAS threads are not used by the engine).
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})

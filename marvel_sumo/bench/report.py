@@ -1,0 +1,445 @@
+"""The suite's report: ``cells.csv`` (every cell), ``results.md`` and ``figures/*.png``.
+
+Every number is computed here from the cells on disk; the prose around them is the template
+``docs/results.template.md`` (``string.Template`` placeholders, one per section). The header
+records the exact commands and commits of the runs that wrote the cells.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+import os
+import platform
+import time
+from collections import defaultdict
+from pathlib import Path
+from string import Template
+
+from marvel_sumo.bench.cases import ILLUSTRATIVE, ILLUSTRATIVE_TARGETS, SCOUT, SCOUT_GENERATOR, TEAM
+from marvel_sumo.bench.cells import GRAPH, SUMO
+from marvel_sumo.bench.plots import grouped_bars, on_time_vs_budget
+from marvel_sumo.bench.stats import CellScores, Estimate, estimate, gap_share, load_cells, paired
+from marvel_sumo.bench.store import CellStore, write_atomic
+from marvel_sumo.bench.suite import ALL_POLICIES, BASELINES, MARVEL
+from marvel_sumo.errors import MarvelError
+from marvel_sumo.policies.base import CLAIRVOYANT
+
+TEMPLATE = Path(__file__).resolve().parents[2] / "docs" / "results.template.md"
+TARGET_HALF = 0.01
+#: Paper Table I (SiouxFalls, tf = 1.0): team on-time rate of each variant.
+PAPER_ABLATIONS = {"marvel": "63 %", "no_attention": "40 %", "node2vec": "no convergence",
+                   "no_entropy": "57 %", "no_ce": "62 %"}
+
+Scores = dict  # case key -> per-episode team scores
+
+
+def _case_key(cell: CellScores) -> str:
+    return json.dumps(cell.case, sort_keys=True)
+
+
+def _order(methods) -> list[str]:
+    rank = {m: i for i, m in enumerate(ALL_POLICIES)}
+    return sorted(methods, key=lambda m: (rank.get(m, len(rank)), m))
+
+
+def _fmt(e: Estimate | None, signed: bool = False) -> str:
+    if e is None or e.cases == 0 or math.isnan(e.mean):
+        return "–"
+    sign = "+" if signed else ""
+    half = "" if math.isnan(e.half) else f" ± {e.half:.3f}"
+    return f"{e.mean:{sign}.3f}{half}"
+
+
+class Results:
+    """The cells of one run, indexed the ways the sections read them."""
+
+    def __init__(self, cells: list[CellScores]) -> None:
+        self.cells = cells
+        self.team: dict = defaultdict(lambda: defaultdict(lambda: defaultdict(dict)))
+        self.scout: dict = defaultdict(lambda: defaultdict(dict))
+        self.illustrative: dict = defaultdict(dict)
+        self.sumo: dict = defaultdict(lambda: defaultdict(dict))
+        self.unavailable: dict = {}
+        for cell in cells:
+            case = cell.case
+            if not cell.ok:
+                self.unavailable[(case["network"], cell.policy)] = cell.record.get("reason", "")
+                continue
+            key = _case_key(cell)
+            episodes = cell.record["definition"]["episodes"]
+            if cell.engine == GRAPH and case["kind"] == TEAM:
+                self.team[case["network"]][case["tf"]][cell.policy].setdefault(episodes, {})[
+                    key] = cell
+            elif cell.engine == GRAPH and case["kind"] == SCOUT:
+                self.scout[case["network"]][cell.policy][key] = cell.scores
+            elif case["kind"] == ILLUSTRATIVE:
+                self.illustrative[case["network"]][cell.policy] = cell
+            if cell.engine == SUMO or case["kind"] == TEAM:
+                self.sumo[case["network"]][(cell.policy, cell.engine, episodes)][key] = cell.scores
+
+    def team_scores(self, network: str, tf: float, policy: str) -> Scores:
+        """The main comparison's per-case scores (the most common episode count of the cell)."""
+        by_episodes = self.team[network][tf].get(policy, {})
+        if not by_episodes:
+            return {}
+        main = max(by_episodes, key=lambda n: (len(by_episodes[n]), n))
+        return {k: c.scores for k, c in by_episodes[main].items()}
+
+    def team_cells(self, network: str, tf: float, policy: str) -> list[CellScores]:
+        by_episodes = self.team[network][tf].get(policy, {})
+        if not by_episodes:
+            return []
+        main = max(by_episodes, key=lambda n: (len(by_episodes[n]), n))
+        return list(by_episodes[main].values())
+
+    def methods(self, network: str, tf: float) -> list[str]:
+        return _order(m for m in self.team[network][tf] if ":" not in m)
+
+    def best_baseline(self, network: str, tf: float) -> tuple[str | None, Estimate | None]:
+        scored = [(estimate(list(self.team_scores(network, tf, m).values())), m)
+                  for m in BASELINES if self.team_scores(network, tf, m)]
+        if not scored:
+            return None, None
+        best = max(scored, key=lambda pair: pair[0].mean)
+        return best[1], best[0]
+
+
+# -- sections ------------------------------------------------------------------------------
+
+def _team_section(results: Results, figures: Path, relative: str) -> tuple[str, list, dict]:
+    """(a): per network a table method × tf, the bound, the paired difference, the gap closed."""
+    out, verdicts, curves = [], [], {}
+    for network in sorted(results.team):
+        tfs = sorted(results.team[network])
+        methods = _order({m for tf in tfs for m in results.methods(network, tf)})
+        table = {m: {tf: estimate(list(results.team_scores(network, tf, m).values()))
+                     for tf in tfs} for m in methods}
+        curves[network] = {m: _robot_a(results, network, m, tfs) for m in methods}
+        n_cases = max((table[m][tf].cases for m in methods for tf in tfs), default=0)
+        episodes = max((len(s) for m in methods for tf in tfs
+                        for s in results.team_scores(network, tf, m).values()), default=0)
+        out.append(f"### {network}\n\n{n_cases} team cases per tf × {episodes} episodes per "
+                   "cell; team on-time probability J, mean over cases ± 95 % half-width "
+                   "(cases as a sample of teams).\n")
+        out.append("| method | " + " | ".join(f"tf {tf:g}" for tf in tfs) + " |")
+        out.append("|---|" + "---|" * len(tfs))
+        for m in methods:
+            name = f"**{m}**" if m == MARVEL else m
+            out.append(f"| {name} | " + " | ".join(_fmt(table[m][tf]) for tf in tfs) + " |")
+        rows = {"best baseline": [], "MARVEL − best baseline (paired)": [],
+                "  half-width, cases fixed": [], "share of the gap to the bound closed": []}
+        for tf in tfs:
+            best, best_e = results.best_baseline(network, tf)
+            marvel = results.team_scores(network, tf, MARVEL)
+            bound = table.get(CLAIRVOYANT, {}).get(tf)
+            if best is None or not marvel:
+                for values in rows.values():
+                    values.append("–")
+                verdicts.append((network, tf, None, best, None))
+                continue
+            diff = paired(marvel, results.team_scores(network, tf, best))
+            share = gap_share(table[MARVEL][tf].mean, best_e.mean, bound.mean) if bound else math.nan
+            rows["best baseline"].append(f"{best} ({best_e.mean:.3f})")
+            rows["MARVEL − best baseline (paired)"].append(_fmt(diff, signed=True))
+            rows["  half-width, cases fixed"].append(f"{diff.half_episode:.3f}")
+            rows["share of the gap to the bound closed"].append(
+                "–" if math.isnan(share) else f"{share:.0%}")
+            verdicts.append((network, tf, diff, best, share))
+        for label, values in rows.items():
+            out.append(f"| {label} | " + " | ".join(values) + " |")
+        name = f"team_sota_{network}.png"
+        bound = table.get(CLAIRVOYANT, {})
+        grouped_bars(network, {m: table[m] for m in methods if m != CLAIRVOYANT}, bound,
+                     figures / name)
+        out.append(f"\n![{network}: team SOTA per method and tf]({relative}/{name})\n")
+    if curves:
+        on_time_vs_budget(curves, figures / "on_time_vs_budget.png")
+        out.append(f"![robot A on time against its budget factor]({relative}/"
+                   "on_time_vs_budget.png)\n")
+    return "\n".join(out) or "Not run (no team cells).", verdicts, curves
+
+
+def _robot_a(results: Results, network: str, method: str, tfs) -> dict[float, float]:
+    points = {}
+    for tf in tfs:
+        cells = results.team_cells(network, tf, method)
+        if cells:
+            points[tf] = sum(float(c.on_time[:, 0].mean()) for c in cells) / len(cells)
+    return points
+
+
+def _headline(verdicts: list, results: Results) -> str:
+    ahead, tied, behind, missing = [], [], [], []
+    for network, tf, diff, best, share in verdicts:
+        where = f"{network} tf {tf:g}"
+        if diff is None:
+            missing.append(where)
+        elif diff.cases and diff.mean - _half(diff) > 0:
+            ahead.append(f"{where} ({diff.mean:+.3f} vs {best}, {share:.0%} of the gap)")
+        elif diff.cases and diff.mean + _half(diff) < 0:
+            behind.append(f"{where} ({diff.mean:+.3f} vs {best})")
+        else:
+            tied.append(f"{where} ({diff.mean:+.3f} ± {_half(diff):.3f} vs {best})")
+    lines = [f"Over {len(verdicts)} network × tf settings of 2-robot teams, MARVEL is ahead of "
+             f"the best baseline (chosen after the fact, which favours the baseline) in "
+             f"{len(ahead)}, within the 95 % interval in {len(tied)}, behind in {len(behind)}"
+             f"{f', and not run in {len(missing)}' if missing else ''}."]
+    if ahead:
+        lines.append(f"- Ahead: {'; '.join(ahead)}.")
+    not_ahead = tied + behind
+    if not_ahead:
+        lines.append(f"- **Where MARVEL does not come out ahead**: {'; '.join(not_ahead)}.")
+    if missing:
+        reasons = sorted({results.unavailable.get((w.rsplit(' tf', 1)[0], MARVEL), "no cells")
+                          for w in missing})
+        lines.append(f"- Not run: {', '.join(missing)} ({'; '.join(reasons)}).")
+    return "\n".join(lines)
+
+
+def _half(e: Estimate) -> float:
+    return e.half if not math.isnan(e.half) else e.half_episode
+
+
+def _sizes(verdicts: list) -> str:
+    rows = ["| network | tf | cases | episodes | MARVEL − best | half-width (cases) | "
+            "half-width (cases fixed) | ≤ 0.01 |", "|---|---|---|---|---|---|---|---|"]
+    for network, tf, diff, best, _ in verdicts:
+        if diff is None:
+            continue
+        met = "yes" if _half(diff) <= TARGET_HALF else "no"
+        rows.append(f"| {network} | {tf:g} | {diff.cases} | {diff.episodes} | "
+                    f"{diff.mean:+.4f} | {_half(diff):.4f} | {diff.half_episode:.4f} | {met} |")
+    return "\n".join(rows) if len(rows) > 2 else "No paired differences (MARVEL not run)."
+
+
+def _scout_section(results: Results) -> str:
+    if not results.scout:
+        from marvel_sumo.bench.cases import scout_generator
+        if scout_generator() is None:
+            return (f"Not run: the scout-mission generator (`{SCOUT_GENERATOR}`) is not on this "
+                    "commit.")
+        return "Not run (`--scouts 0`)."
+    networks = sorted(results.scout)
+    methods = _order({m for n in networks for m in results.scout[n] if ":" not in m})
+    out = ["| method | " + " | ".join(networks) + " |", "|---|" + "---|" * len(networks)]
+    for m in methods:
+        out.append(f"| {m} | " + " | ".join(
+            _fmt(estimate(list(results.scout[n].get(m, {}).values()))) for n in networks) + " |")
+    diffs = []
+    for n in networks:
+        scored = [(estimate(list(results.scout[n][m].values())).mean, m) for m in BASELINES
+                  if m in results.scout[n]]
+        if not scored or MARVEL not in results.scout[n]:
+            diffs.append("–")
+            continue
+        best = max(scored)[1]
+        diffs.append(f"{_fmt(paired(results.scout[n][MARVEL], results.scout[n][best]), True)}"
+                     f" vs {best}")
+    out.append("| MARVEL − best baseline (paired) | " + " | ".join(diffs) + " |")
+    counts = ", ".join(f"{n}: {max(len(v) for v in results.scout[n].values())} missions"
+                       for n in networks)
+    return f"{counts}.\n\n" + "\n".join(out)
+
+
+def _illustrative_section(results: Results) -> str:
+    if not results.illustrative:
+        return "Not run (`--illustrative-episodes 0`)."
+    names = [n for n in ILLUSTRATIVE_TARGETS if n in results.illustrative]
+    methods = _order({m for n in names for m in results.illustrative[n]})
+    out = ["| method | " + " | ".join(names) + " |", "|---|" + "---|" * len(names)]
+    for m in methods:
+        out.append(f"| {m} | " + " | ".join(
+            _fmt(estimate([results.illustrative[n][m].scores]))
+            if m in results.illustrative[n] else "–" for n in names) + " |")
+    for target, label in (("bayes_optimal", "exact Bayes-optimal"),
+                          ("clairvoyant", "exact clairvoyant")):
+        out.append(f"| *{label}* | " + " | ".join(
+            f"{ILLUSTRATIVE_TARGETS[n][target]:.4f}" for n in names) + " |")
+    gaps = []
+    for n in names:
+        cell = results.illustrative[n].get(MARVEL)
+        gaps.append("–" if cell is None else
+                    f"{cell.scores.mean() - ILLUSTRATIVE_TARGETS[n]['bayes_optimal']:+.4f}")
+    out.append("| MARVEL − Bayes-optimal | " + " | ".join(gaps) + " |")
+    episodes = max(len(c.scores) for n in names for c in results.illustrative[n].values())
+    return f"{episodes} episodes per cell, ± episode-level 95 % half-width.\n\n" + "\n".join(out)
+
+
+def _ablation_section(results: Results, folder: str) -> str:
+    rows = []
+    for network in sorted(results.team):
+        variants = sorted(m for m in results.team[network].get(1.0, {}) if m.startswith(
+            f"{MARVEL}:"))
+        if not variants:
+            continue
+        full = results.team_scores(network, 1.0, MARVEL)
+        for label in [MARVEL, *variants]:
+            scores = results.team_scores(network, 1.0, label)
+            variant = label.partition(":")[2] or MARVEL
+            if variant == MARVEL and label != MARVEL:
+                continue
+            diff = "–" if label == MARVEL or not full else _fmt(paired(scores, full), True)
+            rows.append(f"| {network} | {variant} | {_fmt(estimate(list(scores.values())))} | "
+                        f"{diff} | {PAPER_ABLATIONS.get(variant, '–')} |")
+    if not rows:
+        return (f"Not run: no ablation checkpoints (`<Network>_<variant>.pt`) in `{folder}`. "
+                "Train them with `python tools/bench_marvel.py ablations --out "
+                f"{folder}` and rerun the suite (finished cells are kept).")
+    head = ["| network | variant (tf 1.0) | team SOTA | − full MARVEL (paired) | paper Table I |",
+            "|---|---|---|---|---|"]
+    return "\n".join(head + rows)
+
+
+def _sumo_section(results: Results) -> str:
+    rows = []
+    for network in sorted(results.sumo):
+        table = results.sumo[network]
+        for (policy, engine, episodes), scores in sorted(table.items()):
+            if engine != SUMO:
+                continue
+            graph = {k: v for k, v in table.get((policy, GRAPH, episodes), {}).items()
+                     if k in scores}
+            rows.append(f"| {network} | {policy} | {len(scores)} × {episodes} | "
+                        f"{_fmt(estimate(list(graph.values())))} | "
+                        f"{_fmt(estimate(list(scores.values())))} | "
+                        f"{_fmt(paired(scores, graph), True)} |")
+    if not rows:
+        return "Not run (pass `--sumo`; SUMO episodes take seconds each)."
+    head = ["| network | method | cases × episodes | graph engine | SUMO | SUMO − graph (paired "
+            "seeds) |", "|---|---|---|---|---|---|"]
+    return "\n".join(head + rows)
+
+
+def _runtime_section(results: Results) -> str:
+    totals: dict = defaultdict(lambda: [0, 0.0, 0.0, 0])
+    for cell in results.cells:
+        if not cell.ok or cell.engine != GRAPH or cell.case["kind"] == ILLUSTRATIVE:
+            continue
+        t = totals[(cell.case["network"], cell.policy)]
+        t[0] += cell.record["decisions"]
+        t[1] += cell.record["wall_s"]
+        t[2] += cell.record.get("first_episode_s", 0.0)
+        t[3] += 1
+    if not totals:
+        return "No cells."
+    networks = sorted({n for n, _ in totals})
+    methods = _order({m for _, m in totals})
+    out = ["Decisions per second (all decisions of a method's cells / their wall time, setup "
+           "included; cells ran concurrently with the other workers, so these are lower bounds "
+           "on one free core), and in brackets the mean seconds to the first episode's end "
+           "(building the policy: DP tables, Q-learning, loading a checkpoint).\n",
+           "| method | " + " | ".join(networks) + " |", "|---|" + "---|" * len(networks)]
+    for m in methods:
+        cells = []
+        for n in networks:
+            d, wall, first, count = totals.get((n, m), (0, 0.0, 0.0, 0))
+            cells.append("–" if not count else f"{d / wall:,.0f} ({first / count:.2f} s)")
+        out.append(f"| {m} | " + " | ".join(cells) + " |")
+    out.append("\nTraining time: only MARVEL is trained before it runs (the other methods plan "
+               "at decision time, or, for `pql`, learn at reset, counted above). "
+               + _training_times(results))
+    return "\n".join(out)
+
+
+def _training_times(results: Results) -> str:
+    from marvel_sumo.marvel.policy import policy_dirs
+    found = []
+    for network in sorted(results.team):
+        for directory in policy_dirs():
+            card = directory / f"{network}.json"
+            if card.is_file():
+                wall = json.loads(card.read_text()).get("train_wall_s")
+                if wall is not None:
+                    found.append(f"{network} {wall / 60:.0f} min")
+                break
+    return ("MARVEL training wall time from the model cards: " + ", ".join(found) + "."
+            if found else "No model card with a training time was found.")
+
+
+def _header(store: CellStore, cells: list[CellScores]) -> dict:
+    runs = store.runs()
+    commits = sorted({c.record.get("commit", "unknown") for c in cells})
+    commands = "\n".join(f"    {r['command']}    # {r['started']}, commit {r['commit']}"
+                         for r in runs) or "    (no run recorded)"
+    wall = sum(c.record.get("wall_s", 0.0) for c in cells)
+    return {"commands": commands, "commits": ", ".join(f"`{c}`" for c in commits) or "–",
+            "written": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
+            "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python "
+                       f"{platform.python_version()}",
+            "cells": str(len(cells)), "cell_hours": f"{wall / 3600:.2f}"}
+
+
+# -- the whole report ----------------------------------------------------------------------
+
+def write_csv(cells: list[CellScores], path: Path) -> None:
+    columns = ["key", "network", "kind", "tf", "index", "policy", "engine", "status", "episodes",
+               "team_sota", "ci95_low", "ci95_high", "robot_sota", "all_on_time", "decisions",
+               "wall_s", "decisions_per_s", "commit", "reason"]
+    buffer = io.StringIO()
+    writer = csv.DictWriter(buffer, columns, lineterminator="\n")
+    writer.writeheader()
+    for cell in cells:
+        r, case = cell.record, cell.case
+        low, high = r.get("team_sota_ci95", (None, None))
+        writer.writerow({"key": r["key"], "network": case["network"], "kind": case["kind"],
+                         "tf": case["tf"], "index": case["index"], "policy": cell.policy,
+                         "engine": cell.engine, "status": r["status"],
+                         "episodes": r["definition"]["episodes"], "team_sota": r.get("team_sota"),
+                         "ci95_low": low, "ci95_high": high,
+                         "robot_sota": " ".join(f"{p:.4f}" for p in r.get("robot_sota", [])),
+                         "all_on_time": r.get("all_on_time"), "decisions": r.get("decisions"),
+                         "wall_s": r.get("wall_s"), "decisions_per_s": r.get("decisions_per_s"),
+                         "commit": r.get("commit"), "reason": r.get("reason", "")})
+    write_atomic(path, buffer.getvalue().encode())
+
+
+def write_report(store: CellStore, folder: str | Path, cells=None,
+                 template: Path = TEMPLATE) -> Path:
+    """Write ``cells.csv``, ``results.md`` and ``figures/`` into ``folder``; returns the .md path.
+
+    ``cells`` (the suite's `Cell` list) restricts the report to those cells; by default every
+    cell on disk is reported.
+    """
+    folder = Path(folder)
+    folder.mkdir(parents=True, exist_ok=True)
+    stored = load_cells(store)
+    if cells is not None:
+        keys = {c.key for c in cells}
+        stored = [c for c in stored if c.record["key"] in keys]
+    stored.sort(key=lambda c: (c.case["network"], c.case["kind"], c.case["tf"] or 0,
+                               c.case["index"], c.policy, c.engine))
+    write_csv(stored, folder / "cells.csv")
+    if folder.resolve() != store.folder.resolve():
+        write_csv(stored, store.folder / "cells.csv")
+    results = Results(stored)
+    team, verdicts, _ = _team_section(results, folder / "figures", "figures")
+    sections = {**_header(store, stored), "headline": _headline(verdicts, results),
+                "team": team, "sizes": _sizes(verdicts), "scouts": _scout_section(results),
+                "illustrative": _illustrative_section(results),
+                "ablations": _ablation_section(results, _ablation_folder(store)),
+                "sumo": _sumo_section(results), "runtime": _runtime_section(results)}
+    try:
+        text = Template(template.read_text()).substitute(sections)
+    except OSError as exc:
+        raise MarvelError(f"{template}: cannot read the report template ({exc})") from None
+    except (KeyError, ValueError) as exc:
+        raise MarvelError(f"{template}: bad placeholder {exc}") from None
+    path = folder / "results.md"
+    write_atomic(path, text.encode())
+    return path
+
+
+def _ablation_folder(store: CellStore) -> str:
+    runs = store.runs()
+    folder = runs[-1]["config"].get("ablations") if runs else None
+    if folder is None:
+        from marvel_sumo.bench.suite import ABLATIONS
+        folder = str(ABLATIONS)
+    root = Path(__file__).resolve().parents[2]
+    try:
+        return str(Path(folder).resolve().relative_to(root))
+    except ValueError:
+        return folder

@@ -1,0 +1,156 @@
+"""The paper-scale comparison as a list of cells: networks × cases × policies (+ optional parts).
+
+`SuiteConfig` is the whole configuration (its fields document themselves); `suite_cells` turns
+it into cells. The default sizes aim at a 95 % half-width ≤ 0.01 for the paired difference
+MARVEL − best baseline per network × tf (see `DEFAULT_CASES`, `DEFAULT_EPISODES`); the report
+prints the half-width each run achieved.
+"""
+
+from __future__ import annotations
+
+import logging
+from dataclasses import asdict, dataclass, field, replace
+from pathlib import Path
+
+from marvel_sumo.bench.cases import (TF_VALUES, Case, illustrative_cases, scout_cases,
+                                     team_cases)
+from marvel_sumo.bench.cells import GRAPH, SUMO, Cell, file_digest
+from marvel_sumo.errors import MarvelError
+from marvel_sumo.policies.base import CLAIRVOYANT, PolicySpec
+
+log = logging.getLogger(__name__)
+
+PAPER_NETWORKS = ("SiouxFalls", "Berlin-Friedrichshain", "Anaheim", "Winnipeg")
+#: The paper's baselines and ours: the methods MARVEL is compared with ("best baseline").
+BASELINES = ("let", "pi_tau", "reliable", "dot", "dot-path", "fma", "pql", "rao", "ddp", "hop")
+#: MARVEL's teachers: reported, but not counted as baselines.
+EXPERTS = ("expert", "rollout")
+MARVEL = "marvel"
+ALL_POLICIES = (*BASELINES, *EXPERTS, MARVEL, CLAIRVOYANT)
+LEARNED = ("marvel",)
+
+DEFAULT_CASES = 10      # team cases per network and tf
+DEFAULT_EPISODES = 200  # episodes per cell
+DEFAULT_SCOUTS = 10     # scout missions per network
+ABLATIONS = Path(__file__).resolve().parents[2] / "policy" / "ablations"
+
+
+@dataclass
+class SuiteConfig:
+    """What the suite runs.
+
+    Args:
+        networks: the TNTP networks (paper: SiouxFalls, Berlin-Friedrichshain, Anaheim, Winnipeg).
+        cases: 2-robot team cases per network and tf.
+        episodes: episodes per cell (every policy of a case on the same episode seeds).
+        scouts: scout missions per network (none where the generator is missing).
+        policies: the methods.
+        tfs: robot A's budget factors.
+        seed: the suite seed the teams and missions are drawn from.
+        illustrative_episodes: episodes per illustrative cell (0: leave them out).
+        ablations: a folder of ``<Network>_<variant>.pt`` checkpoints run on that network's
+            tf = 1.0 team cases (absent folder: the report says "not run").
+        sumo: also run ``sumo_policies`` in SUMO on the first ``sumo_cases`` tf = 1.0 team
+            cases of ``sumo_networks`` (slow; off by default).
+    """
+
+    networks: tuple[str, ...] = PAPER_NETWORKS
+    cases: int = DEFAULT_CASES
+    episodes: int = DEFAULT_EPISODES
+    scouts: int = DEFAULT_SCOUTS
+    policies: tuple[str, ...] = ALL_POLICIES
+    tfs: tuple[float, ...] = TF_VALUES
+    seed: int = 0
+    illustrative_episodes: int = 4000
+    ablations: str = str(ABLATIONS)
+    sumo: bool = False
+    sumo_networks: tuple[str, ...] = ("SiouxFalls",)
+    sumo_cases: int = 2
+    sumo_episodes: int = 20
+    sumo_policies: tuple[str, ...] = ("let", "reliable", "hop", "marvel")
+    sumo_demand_scale: float | None = None
+    extra: dict = field(default_factory=dict)
+
+    @classmethod
+    def quick(cls, **changes) -> "SuiteConfig":
+        """A few minutes: SiouxFalls, one case per tf, 20 episodes, every policy."""
+        return replace(cls(networks=("SiouxFalls",), cases=1, episodes=20, scouts=1,
+                           illustrative_episodes=200, sumo_cases=1, sumo_episodes=2), **changes)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+def suite_cells(config: SuiteConfig) -> list[Cell]:
+    """Every cell of the suite, in a stable order."""
+    cells: list[Cell] = []
+    for network in config.networks:
+        cases = team_cases(network, config.cases, config.seed, config.tfs)
+        cases += scout_cases(network, config.scouts, config.seed)
+        cells += [_cell(case, name, config.episodes) for case in cases
+                  for name in config.policies]
+        cells += _ablation_cells(config, network, cases)
+    if config.illustrative_episodes > 0:
+        cells += [_cell(case, name, config.illustrative_episodes)
+                  for case in illustrative_cases() for name in config.policies]
+    if config.sumo:
+        cells += _sumo_cells(config)
+    return cells
+
+
+def _cell(case: Case, name: str, episodes: int, engine: str = GRAPH, engine_options=(),
+          label: str | None = None, checkpoint: Path | None = None) -> Cell:
+    label = label or name
+    if name not in LEARNED:
+        return Cell(case, label, PolicySpec(name), episodes, engine, engine_options)
+    if checkpoint is None:
+        try:
+            checkpoint = _shipped(case)
+        except MarvelError as exc:
+            return Cell(case, label, PolicySpec(name), episodes, engine, engine_options,
+                        unavailable=str(exc))
+    return Cell(case, label, PolicySpec(name, {"checkpoint": str(checkpoint)}), episodes,
+                engine, engine_options, policy_file=file_digest(checkpoint))
+
+
+def _shipped(case: Case) -> Path:
+    from marvel_sumo.marvel.policy import shipped_checkpoint
+    return shipped_checkpoint(case.build())
+
+
+def ablation_checkpoints(folder: str | Path, network: str) -> dict[str, Path]:
+    """Variant name -> checkpoint, from ``folder/<network>_<variant>.pt``."""
+    folder = Path(folder)
+    if not folder.is_dir():
+        return {}
+    prefix = f"{network}_"
+    return {p.stem[len(prefix):]: p for p in sorted(folder.glob(f"{prefix}*.pt"))}
+
+
+def _ablation_cells(config: SuiteConfig, network: str, cases: list[Case]) -> list[Cell]:
+    variants = ablation_checkpoints(config.ablations, network)
+    chosen = [c for c in cases if c.kind == "team" and c.tf == 1.0]
+    return [_cell(case, MARVEL, config.episodes, label=f"{MARVEL}:{variant}", checkpoint=path)
+            for variant, path in variants.items() for case in chosen]
+
+
+def _sumo_cells(config: SuiteConfig) -> list[Cell]:
+    options = (("demand_scale", config.sumo_demand_scale),)
+    cells = []
+    for network in config.sumo_networks:
+        cases = team_cases(network, config.sumo_cases, config.seed, (1.0,))
+        for case in cases:
+            for name in config.sumo_policies:
+                graph = _cell(case, name, config.sumo_episodes)
+                cells += [graph, replace(graph, engine=SUMO, engine_options=options)]
+    return cells
+
+
+def prepare_sumo(cells: list[Cell]) -> None:
+    """Convert each SUMO cell's network once, here, before workers start (they share the cache)."""
+    from marvel_sumo.engine.sumo import SumoEngine
+    seen = set()
+    for cell in cells:
+        if cell.engine == SUMO and (cell.case.network, cell.engine_options) not in seen:
+            seen.add((cell.case.network, cell.engine_options))
+            SumoEngine(**dict(cell.engine_options)).resolve_bundle(cell.case.build())
