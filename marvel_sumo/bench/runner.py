@@ -14,9 +14,11 @@ from typing import Callable, Iterable
 
 from tqdm import tqdm
 
+from marvel_sumo.bench.cases import Case
 from marvel_sumo.bench.cells import SUMO, Cell, run_cell
 from marvel_sumo.bench.pool import run_unordered
 from marvel_sumo.bench.store import CellStore
+from marvel_sumo.policies.base import PolicySpec
 
 log = logging.getLogger(__name__)
 
@@ -71,3 +73,42 @@ def run_cells(cells: Iterable[Cell], store: CellStore, workers: int = 1, progres
     finally:
         bar.close()
     return RunOutcome(computed, skipped)
+
+
+def projected_seconds(pending: list[Cell], records: list[dict]) -> tuple[float, int]:
+    """Projected compute seconds of ``pending`` from cells already run (in this folder or another
+    one), and how many pending cells had a measured (network, policy, engine) to go by.
+
+    Per (network, policy, engine): seconds to the first episode (setup) plus seconds per further
+    episode. Cells with no measured match are projected by `cell_weight` times the median
+    seconds per weight unit of the measured cells.
+    """
+    rates: dict = {}
+    for r in records:
+        if r.get("status") != "ok" or r["definition"]["episodes"] < 2:
+            continue
+        d = r["definition"]
+        key = (d["case"]["network"], d["spec"]["name"], d["engine"])
+        setup, per, n = rates.get(key, (0.0, 0.0, 0))
+        first = r.get("first_episode_s", 0.0)
+        rates[key] = (setup + first, per + (r["wall_s"] - first) / (d["episodes"] - 1), n + 1)
+    per_weight = []
+    for r in records:
+        if r.get("status") == "ok" and r.get("wall_s"):
+            d = r["definition"]
+            probe = Cell(Case(**d["case"]), d["policy"], PolicySpec(d["spec"]["name"]),
+                         d["episodes"], d["engine"])
+            per_weight.append(r["wall_s"] / max(cell_weight(probe), 1e-9))
+    fallback = float(sorted(per_weight)[len(per_weight) // 2]) if per_weight else 0.0
+    total, matched = 0.0, 0
+    for cell in pending:
+        if cell.unavailable:
+            continue
+        key = (cell.case.network, cell.spec.name, cell.engine)
+        if key in rates:
+            setup, per, n = rates[key]
+            total += setup / n + per / n * max(cell.episodes - 1, 0)
+            matched += 1
+        else:
+            total += fallback * cell_weight(cell)
+    return total, matched

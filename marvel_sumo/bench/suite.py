@@ -9,7 +9,7 @@ prints the half-width each run achieved.
 from __future__ import annotations
 
 import logging
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, field, fields, replace
 from pathlib import Path
 
 from marvel_sumo.bench.cases import (TF_VALUES, Case, illustrative_cases, scout_cases,
@@ -79,6 +79,15 @@ class SuiteConfig:
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+    @classmethod
+    def from_dict(cls, document: dict) -> "SuiteConfig":
+        """The inverse of `as_dict` (JSON lists back to tuples); unknown keys are an error."""
+        names = {f.name: f for f in fields(cls)}
+        unknown = set(document) - set(names)
+        if unknown:
+            raise MarvelError(f"suite configuration: unknown keys {sorted(unknown)}")
+        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in document.items()})
 
 
 def suite_cells(config: SuiteConfig) -> list[Cell]:

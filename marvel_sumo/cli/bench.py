@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import os
+import signal
 from pathlib import Path
 
 from marvel_sumo.cli.common import print_json
@@ -44,6 +45,8 @@ def _register_suite(family) -> None:
                    help=f"scout missions per network (default {d.scouts})")
     p.add_argument("--illustrative-episodes", type=int, default=d.illustrative_episodes)
     p.add_argument("--policies", nargs="+", default=list(ALL_POLICIES))
+    p.add_argument("--tf", type=float, nargs="+", default=list(d.tfs),
+                   help="robot A's budget factors (default 0.95 1.0 1.05)")
     p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
     p.add_argument("--seed", type=int, default=0, help="the seed teams are drawn from")
     p.add_argument("--ablations", default=d.ablations,
@@ -53,6 +56,10 @@ def _register_suite(family) -> None:
                    help="SiouxFalls, 1 case per tf, 20 episodes (a few minutes)")
     p.add_argument("--report", type=Path, default=None,
                    help="folder for results.md and figures/ (default: the run's folder)")
+    p.add_argument("--plan", action="store_true",
+                   help="print the cells still to run and their projected wall time; run nothing")
+    p.add_argument("--timings", type=Path, nargs="*", default=[],
+                   help="other suite folders whose cells' timings inform --plan")
     p.add_argument("--no-progress", dest="progress", action="store_false")
     p.set_defaults(func=run_suite)
 
@@ -73,7 +80,7 @@ def run_suite(args) -> int:
     if args.workers < 1 or args.episodes < 1 or args.cases < 0:
         raise MarvelError("--workers and --episodes must be at least 1, --cases at least 0")
     chosen = dict(policies=tuple(args.policies), ablations=args.ablations, sumo=args.sumo,
-                  seed=args.seed)
+                  seed=args.seed, tfs=tuple(args.tf))
     if args.quick:
         config = SuiteConfig.quick(**chosen)
     else:
@@ -82,8 +89,12 @@ def run_suite(args) -> int:
                              illustrative_episodes=args.illustrative_episodes, **chosen)
     cells = suite_cells(config)
     store = CellStore(args.output)
+    if args.plan:
+        return _plan(cells, store, args)
     store.add_run(config.as_dict())
     prepare_sumo(cells)
+    # A `kill` is handled like Ctrl-C: the workers are stopped, every finished cell is on disk.
+    signal.signal(signal.SIGTERM, _interrupt)
     outcome = run_cells(cells, store, args.workers, progress=args.progress)
     print(f"{outcome.computed} cells computed, {outcome.skipped} already on disk, in "
           f"{args.output}")
@@ -92,12 +103,39 @@ def run_suite(args) -> int:
     return 0
 
 
+def _interrupt(signum, frame) -> None:
+    raise KeyboardInterrupt
+
+
+def _plan(cells, store, args) -> int:
+    from collections import Counter
+
+    from marvel_sumo.bench.runner import projected_seconds
+    from marvel_sumo.bench.store import CellStore
+    done = store.done()
+    pending = [c for c in cells if c.key not in done]
+    records = store.records() + [r for folder in args.timings for r in CellStore(folder).records()]
+    seconds, matched = projected_seconds(pending, records)
+    counts = Counter((c.case.network, c.case.kind) for c in pending)
+    for (network, kind), n in sorted(counts.items()):
+        print(f"{network:<24}{kind:<14}{n:>6} cells to run")
+    print(f"{len(pending)} of {len(cells)} cells to run ({matched} with measured timings); "
+          f"projected {seconds / 3600:.2f} cell-hours, about {seconds / args.workers / 60:.0f} "
+          f"min with {args.workers} worker(s)")
+    return 0
+
+
 def run_report(args) -> int:
     from marvel_sumo.bench.report import write_report
     from marvel_sumo.bench.store import CellStore
+    from marvel_sumo.bench.suite import SuiteConfig, suite_cells
     if not (args.folder / "cells").is_dir():
         raise MarvelError(f"{args.folder}: not a `bench suite` folder (no cells/)")
-    print(f"report: {write_report(CellStore(args.folder), args.report or args.folder)}")
+    store = CellStore(args.folder)
+    runs = store.runs()
+    # The cells of the latest run's configuration (others in the folder are left out).
+    cells = suite_cells(SuiteConfig.from_dict(runs[-1]["config"])) if runs else None
+    print(f"report: {write_report(store, args.report or args.folder, cells)}")
     return 0
 
 

@@ -1,0 +1,156 @@
+"""The paper-scale suite: cell keys, atomic store, resuming an interrupted run, the report."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from marvel_sumo.bench.cases import TEAM, Case, illustrative_cases
+from marvel_sumo.bench.cells import Cell, case_seed, run_cell
+from marvel_sumo.bench.report import write_report
+from marvel_sumo.bench.runner import run_cells
+from marvel_sumo.bench.stats import estimate, gap_share, paired
+from marvel_sumo.bench.store import CellStore
+from marvel_sumo.bench.suite import SuiteConfig, suite_cells
+from marvel_sumo.cli import build_parser, main
+from marvel_sumo.policies.base import PolicySpec
+
+FAST = ("let", "pi_tau", "reliable", "oracle")
+
+
+def _illustrative_cells(episodes: int = 30) -> list[Cell]:
+    config = SuiteConfig(networks=(), policies=FAST, illustrative_episodes=episodes,
+                         ablations="/nonexistent")
+    return suite_cells(config)
+
+
+class _Stop(KeyboardInterrupt):
+    pass
+
+
+def _stop_after(n: int):
+    seen = []
+
+    def on_cell(cell, record):
+        seen.append(cell.key)
+        if len(seen) == n:
+            raise _Stop
+    return on_cell
+
+
+def test_cell_key_follows_its_definition():
+    case = Case("illustrative_b_first", "illustrative")
+    a = Cell(case, "let", PolicySpec("let"), 100)
+    assert a.key == Cell(case, "let", PolicySpec("let"), 100).key
+    assert a.key != Cell(case, "let", PolicySpec("let"), 101).key
+    assert a.key != Cell(case, "hop", PolicySpec("hop"), 100).key
+    # Common random numbers: every policy of a case, and every tf of a team, share the seed.
+    assert a.seed == Cell(case, "hop", PolicySpec("hop"), 5).seed
+    assert case_seed(Case("X", TEAM, 0.95, 3)) == case_seed(Case("X", TEAM, 1.05, 3))
+    assert case_seed(Case("X", TEAM, 1.0, 3)) != case_seed(Case("X", TEAM, 1.0, 4))
+
+
+def test_store_counts_only_complete_cells(tmp_path):
+    store = CellStore(tmp_path)
+    cell = _illustrative_cells(10)[0]
+    record, on_time = run_cell(cell)
+    store.put(record, on_time)
+    assert store.done() == {cell.key}
+    (store.cells / "abc.npy").write_bytes(b"half a cell")  # a cell cut short before its record
+    (store.cells / ".def.json.12.partial").write_text("{")
+    assert store.done() == {cell.key}
+    assert np.array_equal(store.on_time(cell.key), on_time)
+
+
+def test_interrupted_suite_resumes_without_recomputing(tmp_path):
+    cells = _illustrative_cells()
+    store = CellStore(tmp_path / "run")
+    with pytest.raises(_Stop):
+        run_cells(cells, store, workers=1, progress=False, on_cell=_stop_after(3))
+    first = {key: (store.cells / f"{key}.json").stat().st_mtime_ns for key in store.done()}
+    assert len(first) == 3
+    computed = []
+    outcome = run_cells(cells, store, workers=1, progress=False,
+                        on_cell=lambda cell, record: computed.append(cell.key))
+    assert (outcome.computed, outcome.skipped) == (len(cells) - 3, 3)
+    assert not set(computed) & set(first)
+    assert {k: (store.cells / f"{k}.json").stat().st_mtime_ns for k in first} == first
+    assert store.done() == {c.key for c in cells}
+    # The resumed run holds exactly what an uninterrupted run gives.
+    whole = CellStore(tmp_path / "whole")
+    run_cells(cells, whole, workers=1, progress=False)
+    for cell in cells:
+        assert np.array_equal(store.on_time(cell.key), whole.on_time(cell.key))
+    assert run_cells(cells, store, workers=1, progress=False).computed == 0
+
+
+def test_worker_processes_give_the_same_cells(tmp_path):
+    cells = _illustrative_cells(20)
+    one, two = CellStore(tmp_path / "one"), CellStore(tmp_path / "two")
+    run_cells(cells, one, workers=1, progress=False)
+    with pytest.raises(_Stop):  # interrupting a pool stops it and keeps what finished
+        run_cells(cells, two, workers=2, progress=False, on_cell=_stop_after(2))
+    assert len(two.done()) >= 2
+    run_cells(cells, two, workers=2, progress=False)
+    for cell in cells:
+        assert np.array_equal(one.on_time(cell.key), two.on_time(cell.key))
+        assert one.record(cell.key)["team_sota"] == two.record(cell.key)["team_sota"]
+
+
+def test_paired_difference_and_gap_share():
+    rng = np.random.default_rng(0)
+    base = {f"c{i}": rng.integers(0, 2, 400) * 0.7 for i in range(8)}
+    better = {k: np.maximum(v, (rng.random(400) < 0.05) * 0.7) for k, v in base.items()}
+    d = paired(better, base)
+    assert d.cases == 8 and d.episodes == 3200
+    assert d.mean > 0 and d.half > 0 and d.half_episode > 0
+    assert d.mean == pytest.approx(np.mean([better[k].mean() - base[k].mean() for k in base]))
+    assert paired(base, base).mean == 0.0
+    assert estimate([np.ones(10)]).mean == 1.0
+    assert gap_share(0.55, 0.5, 0.6) == pytest.approx(0.5)
+
+
+def test_report_from_illustrative_cells(tmp_path):
+    cells = _illustrative_cells(40)
+    store = CellStore(tmp_path)
+    run_cells(cells, store, progress=False)
+    text = write_report(store, tmp_path / "docs", cells).read_text()
+    assert "0.7345" in text and "0.8740" in text and "0.8237" in text and "0.9243" in text
+    assert "## Headline" in text and "Not run" in text  # no team cells, ablations, SUMO
+    rows = (tmp_path / "docs" / "cells.csv").read_text().splitlines()
+    assert len(rows) == 1 + len(cells)
+    assert (tmp_path / "cells.csv").is_file()
+
+
+def test_bench_keeps_its_old_form_and_gains_a_family():
+    parser = build_parser()
+    old = parser.parse_args(["bench", "--episodes", "5", "--networks", "SiouxFalls"])
+    assert old.func.__name__ == "run_core" and old.episodes == 5
+    suite = parser.parse_args(["bench", "suite", "-o", "x", "--networks", "Anaheim",
+                               "--episodes", "7"])
+    assert suite.func.__name__ == "run_suite"
+    assert (suite.networks, suite.episodes) == (["Anaheim"], 7)
+
+
+def test_unavailable_policy_is_a_cell_not_a_crash(tmp_path):
+    case = illustrative_cases()[0]
+    cell = Cell(case, "marvel", PolicySpec("marvel"), 5, unavailable="no checkpoint")
+    store = CellStore(tmp_path)
+    run_cells([cell], store, progress=False)
+    assert store.record(cell.key)["status"] == "unavailable"
+
+
+@pytest.mark.slow
+def test_quick_suite_runs_and_resumes(tmp_path, networks_dir, capsys):
+    out = tmp_path / "quick"
+    assert main(["bench", "suite", "--quick", "--no-progress", "-o", str(out)]) == 0
+    first = capsys.readouterr().out
+    assert "0 already on disk" in first
+    text = (out / "results.md").read_text()
+    assert "### SiouxFalls" in text and "team_sota_SiouxFalls.png" in text
+    assert (out / "figures" / "team_sota_SiouxFalls.png").stat().st_size > 0
+    assert (out / "figures" / "on_time_vs_budget.png").is_file()
+    assert main(["bench", "suite", "--quick", "--no-progress", "-o", str(out)]) == 0
+    assert "0 cells computed" in capsys.readouterr().out
+    assert main(["bench", "report", str(out), "--report", str(tmp_path / "docs")]) == 0
+    assert (tmp_path / "docs" / "results.md").read_text().count("### SiouxFalls") == 1
