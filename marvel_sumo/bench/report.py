@@ -119,11 +119,10 @@ def _team_section(results: Results, figures: Path, relative: str) -> tuple[str, 
                      for tf in tfs} for m in methods}
         curves[network] = {m: _robot_a(results, network, m, tfs) for m in methods}
         n_cases = max((table[m][tf].cases for m in methods for tf in tfs), default=0)
-        episodes = max((len(s) for m in methods for tf in tfs
-                        for s in results.team_scores(network, tf, m).values()), default=0)
-        out.append(f"### {network}\n\n{n_cases} team cases per tf × {episodes} episodes per "
-                   "cell; team on-time probability J, mean over cases ± 95 % half-width "
-                   "(cases as a sample of teams).\n")
+        out.append(f"### {network}\n\n{n_cases} team cases per tf, episodes per cell "
+                   f"{_episode_counts(results, network, tfs, methods)}; team on-time "
+                   "probability J, mean over cases ± 95 % half-width (cases as a sample of "
+                   "teams).\n")
         out.append("| method | " + " | ".join(f"tf {tf:g}" for tf in tfs) + " |")
         out.append("|---|" + "---|" * len(tfs))
         for m in methods:
@@ -162,6 +161,16 @@ def _team_section(results: Results, figures: Path, relative: str) -> tuple[str, 
     return "\n".join(out) or "Not run (no team cells).", verdicts, curves
 
 
+def _episode_counts(results: Results, network: str, tfs, methods) -> str:
+    by_count: dict = defaultdict(list)
+    for m in methods:
+        counts = {len(s) for tf in tfs for s in results.team_scores(network, tf, m).values()}
+        by_count[max(counts, default=0)].append(m)
+    main = max(by_count, key=lambda n: len(by_count[n]))
+    others = "; ".join(f"{', '.join(by_count[n])}: {n}" for n in sorted(by_count) if n != main)
+    return f"{main}" + (f" ({others})" if others else "")
+
+
 def _robot_a(results: Results, network: str, method: str, tfs) -> dict[float, float]:
     points = {}
     for tf in tfs:
@@ -181,6 +190,8 @@ def _headline(verdicts: list, results: Results) -> str:
             ahead.append(f"{where} ({diff.mean:+.3f} vs {best}, {share:.0%} of the gap)")
         elif diff.cases and diff.mean + _half(diff) < 0:
             behind.append(f"{where} ({diff.mean:+.3f} vs {best})")
+        elif diff.mean == 0 and _half(diff) == 0:
+            tied.append(f"{where} (the same score as {best} on every episode)")
         else:
             tied.append(f"{where} ({diff.mean:+.3f} ± {_half(diff):.3f} vs {best})")
     lines = [f"Over {len(verdicts)} network × tf settings of 2-robot teams, MARVEL is ahead of "
@@ -400,14 +411,14 @@ def write_report(store: CellStore, folder: str | Path, cells=None,
                  template: Path = TEMPLATE) -> Path:
     """Write ``cells.csv``, ``results.md`` and ``figures/`` into ``folder``; returns the .md path.
 
-    ``cells`` (the suite's `Cell` list) restricts the report to those cells; by default every
-    cell on disk is reported.
+    ``cells`` (the suite's `Cell` list, or a set of cell keys) restricts the report to those
+    cells; by default every cell on disk is reported.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
     stored = load_cells(store)
     if cells is not None:
-        keys = {c.key for c in cells}
+        keys = {c if isinstance(c, str) else c.key for c in cells}
         stored = [c for c in stored if c.record["key"] in keys]
     stored.sort(key=lambda c: (c.case["network"], c.case["kind"], c.case["tf"] or 0,
                                c.case["index"], c.policy, c.engine))

@@ -97,10 +97,12 @@ def estimate(per_case: list[np.ndarray]) -> Estimate:
 def paired(a: dict, b: dict) -> Estimate:
     """A − B over the cases both have, episode by episode (common random numbers).
 
-    ``a`` and ``b`` map a case key to that case's per-episode scores.
+    ``a`` and ``b`` map a case key to that case's per-episode scores. Cells of one case with
+    different episode counts are paired on their common first episodes (episode k has the same
+    seed in both).
     """
-    common = [k for k in a if k in b and len(a[k]) == len(b[k]) and len(a[k])]
-    return estimate([a[k] - b[k] for k in common])
+    common = [k for k in a if k in b and min(len(a[k]), len(b[k]))]
+    return estimate([a[k][:len(b[k])] - b[k][:len(a[k])] for k in common])
 
 
 def gap_share(method: float, best_baseline: float, bound: float) -> float:

@@ -81,9 +81,10 @@ class CellStore:
             return []
         return json.loads(self.manifest_path.read_text()).get("runs", [])
 
-    def add_run(self, config: dict) -> None:
+    def add_run(self, config: dict, keys: list[str]) -> None:
+        """Record a run: its command, commit, configuration and the keys of its cells."""
         run = {"command": command_line(), "commit": git_commit(), "started": _now(),
-               "config": config}
+               "config": config, "cells": sorted(keys)}
         write_atomic(self.manifest_path, json.dumps({"runs": [*self.runs(), run]},
                                                     indent=1).encode())
 

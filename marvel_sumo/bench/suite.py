@@ -9,7 +9,7 @@ prints the half-width each run achieved.
 from __future__ import annotations
 
 import logging
-from dataclasses import asdict, dataclass, field, fields, replace
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 from marvel_sumo.bench.cases import (TF_VALUES, Case, illustrative_cases, scout_cases,
@@ -29,8 +29,13 @@ MARVEL = "marvel"
 ALL_POLICIES = (*BASELINES, *EXPERTS, MARVEL, CLAIRVOYANT)
 LEARNED = ("marvel",)
 
-DEFAULT_CASES = 10      # team cases per network and tf
+DEFAULT_CASES = 20      # team cases per network and tf
 DEFAULT_EPISODES = 200  # episodes per cell
+DEFAULT_SCREEN = 50     # episodes per cell of a screened policy
+#: Policies run on the first `DEFAULT_SCREEN` episodes only: on SiouxFalls they trail the
+#: leaders or (rollout, a teacher) cost the most. Their paired differences use the common
+#: episodes (episode seeds are a prefix: episode k is the same in a 50- and a 200-episode cell).
+SCREENED = ("pi_tau", "fma", "dot-path", "pql", "rao", "ddp", "rollout")
 DEFAULT_SCOUTS = 10     # scout missions per network
 ABLATIONS = Path(__file__).resolve().parents[2] / "policy" / "ablations"
 
@@ -43,6 +48,8 @@ class SuiteConfig:
         networks: the TNTP networks (paper: SiouxFalls, Berlin-Friedrichshain, Anaheim, Winnipeg).
         cases: 2-robot team cases per network and tf.
         episodes: episodes per cell (every policy of a case on the same episode seeds).
+        screened: policies that run only the first ``screen_episodes`` episodes of a case.
+        screen_episodes: their episodes per cell.
         scouts: scout missions per network (none where the generator is missing).
         policies: the methods.
         tfs: robot A's budget factors.
@@ -57,6 +64,8 @@ class SuiteConfig:
     networks: tuple[str, ...] = PAPER_NETWORKS
     cases: int = DEFAULT_CASES
     episodes: int = DEFAULT_EPISODES
+    screened: tuple[str, ...] = SCREENED
+    screen_episodes: int = DEFAULT_SCREEN
     scouts: int = DEFAULT_SCOUTS
     policies: tuple[str, ...] = ALL_POLICIES
     tfs: tuple[float, ...] = TF_VALUES
@@ -74,20 +83,17 @@ class SuiteConfig:
     @classmethod
     def quick(cls, **changes) -> "SuiteConfig":
         """A few minutes: SiouxFalls, one case per tf, 20 episodes, every policy."""
-        return replace(cls(networks=("SiouxFalls",), cases=1, episodes=20, scouts=1,
+        return replace(cls(networks=("SiouxFalls",), cases=1, episodes=20, screen_episodes=10,
+                           scouts=1,
                            illustrative_episodes=200, sumo_cases=1, sumo_episodes=2), **changes)
+
+    def episodes_of(self, policy: str) -> int:
+        if policy in self.screened:
+            return min(self.episodes, self.screen_episodes)
+        return self.episodes
 
     def as_dict(self) -> dict:
         return asdict(self)
-
-    @classmethod
-    def from_dict(cls, document: dict) -> "SuiteConfig":
-        """The inverse of `as_dict` (JSON lists back to tuples); unknown keys are an error."""
-        names = {f.name: f for f in fields(cls)}
-        unknown = set(document) - set(names)
-        if unknown:
-            raise MarvelError(f"suite configuration: unknown keys {sorted(unknown)}")
-        return cls(**{k: tuple(v) if isinstance(v, list) else v for k, v in document.items()})
 
 
 def suite_cells(config: SuiteConfig) -> list[Cell]:
@@ -96,7 +102,7 @@ def suite_cells(config: SuiteConfig) -> list[Cell]:
     for network in config.networks:
         cases = team_cases(network, config.cases, config.seed, config.tfs)
         cases += scout_cases(network, config.scouts, config.seed)
-        cells += [_cell(case, name, config.episodes) for case in cases
+        cells += [_cell(case, name, config.episodes_of(name)) for case in cases
                   for name in config.policies]
         cells += _ablation_cells(config, network, cases)
     if config.illustrative_episodes > 0:

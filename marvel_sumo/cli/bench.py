@@ -41,6 +41,10 @@ def _register_suite(family) -> None:
                    f"(default {d.cases})")
     p.add_argument("--episodes", type=int, default=d.episodes,
                    help=f"episodes per cell (default {d.episodes})")
+    p.add_argument("--screened", nargs="*", default=list(d.screened),
+                   help=f"policies run on fewer episodes (default {' '.join(d.screened)})")
+    p.add_argument("--screen-episodes", type=int, default=d.screen_episodes,
+                   help=f"episodes per cell of a screened policy (default {d.screen_episodes})")
     p.add_argument("--scouts", type=int, default=d.scouts,
                    help=f"scout missions per network (default {d.scouts})")
     p.add_argument("--illustrative-episodes", type=int, default=d.illustrative_episodes)
@@ -80,18 +84,19 @@ def run_suite(args) -> int:
     if args.workers < 1 or args.episodes < 1 or args.cases < 0:
         raise MarvelError("--workers and --episodes must be at least 1, --cases at least 0")
     chosen = dict(policies=tuple(args.policies), ablations=args.ablations, sumo=args.sumo,
-                  seed=args.seed, tfs=tuple(args.tf))
+                  seed=args.seed, tfs=tuple(args.tf), screened=tuple(args.screened))
     if args.quick:
         config = SuiteConfig.quick(**chosen)
     else:
         config = SuiteConfig(networks=tuple(args.networks), cases=args.cases,
                              episodes=args.episodes, scouts=args.scouts,
+                             screen_episodes=args.screen_episodes,
                              illustrative_episodes=args.illustrative_episodes, **chosen)
     cells = suite_cells(config)
     store = CellStore(args.output)
     if args.plan:
         return _plan(cells, store, args)
-    store.add_run(config.as_dict())
+    store.add_run(config.as_dict(), [c.key for c in cells])
     prepare_sumo(cells)
     # A `kill` is handled like Ctrl-C: the workers are stopped, every finished cell is on disk.
     signal.signal(signal.SIGTERM, _interrupt)
@@ -128,14 +133,13 @@ def _plan(cells, store, args) -> int:
 def run_report(args) -> int:
     from marvel_sumo.bench.report import write_report
     from marvel_sumo.bench.store import CellStore
-    from marvel_sumo.bench.suite import SuiteConfig, suite_cells
     if not (args.folder / "cells").is_dir():
         raise MarvelError(f"{args.folder}: not a `bench suite` folder (no cells/)")
     store = CellStore(args.folder)
     runs = store.runs()
-    # The cells of the latest run's configuration (others in the folder are left out).
-    cells = suite_cells(SuiteConfig.from_dict(runs[-1]["config"])) if runs else None
-    print(f"report: {write_report(store, args.report or args.folder, cells)}")
+    # The cells of the latest run (others in the folder are left out).
+    keys = set(runs[-1]["cells"]) if runs and "cells" in runs[-1] else None
+    print(f"report: {write_report(store, args.report or args.folder, keys)}")
     return 0
 
 
