@@ -154,3 +154,21 @@ def test_quick_suite_runs_and_resumes(tmp_path, networks_dir, capsys):
     assert "0 cells computed" in capsys.readouterr().out
     assert main(["bench", "report", str(out), "--report", str(tmp_path / "docs")]) == 0
     assert (tmp_path / "docs" / "results.md").read_text().count("### SiouxFalls") == 1
+
+
+def fake_scout_mission(network, index, seed):
+    """Stands in for the scenario package's generator: the illustrative B-first mission."""
+    return illustrative_cases()[0].build()
+
+
+def test_scout_cases_call_the_generator_and_reach_the_report(tmp_path, monkeypatch):
+    import marvel_sumo.bench.cases as cases
+    monkeypatch.setattr(cases, "SCOUT_GENERATOR", f"{__name__}:fake_scout_mission")
+    cases._build.cache_clear()
+    scouts = cases.scout_cases("illustrative", 2)
+    cells = [Cell(case, name, PolicySpec(name), 20) for case in scouts for name in FAST]
+    store = CellStore(tmp_path)
+    run_cells(cells, store, progress=False)
+    text = write_report(store, tmp_path, cells).read_text()
+    assert "illustrative: 2 missions" in text
+    cases._build.cache_clear()

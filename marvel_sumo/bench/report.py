@@ -356,8 +356,10 @@ def _runtime_section(results: Results) -> str:
 
 
 def _training_times(results: Results) -> str:
-    from marvel_sumo.marvel.policy import policy_dirs
     found = []
+    if not results.team:
+        return "No team cells."
+    from marvel_sumo.marvel.policy import policy_dirs  # imports torch
     for network in sorted(results.team):
         for directory in policy_dirs():
             card = directory / f"{network}.json"
