@@ -172,3 +172,17 @@ def test_scout_cases_call_the_generator_and_reach_the_report(tmp_path, monkeypat
     text = write_report(store, tmp_path, cells).read_text()
     assert "illustrative: 2 missions" in text
     cases._build.cache_clear()
+
+
+def test_report_takes_every_run_and_the_latest_cell_of_each(tmp_path):
+    from marvel_sumo.bench.report import latest_cells
+    from marvel_sumo.bench.stats import load_cells
+    old, new = _illustrative_cells(10), _illustrative_cells(12)[:3]
+    store = CellStore(tmp_path)
+    for cells in (old, new):
+        store.add_run({}, [c.key for c in cells])
+        run_cells(cells, store, progress=False)
+    kept = latest_cells(load_cells(store), store.runs())
+    assert len(kept) == len(old)  # one per (case, policy): the new episodes where re-run
+    episodes = sorted(c.record["definition"]["episodes"] for c in kept)
+    assert episodes == [10] * (len(old) - 3) + [12] * 3

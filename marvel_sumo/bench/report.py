@@ -413,8 +413,10 @@ def write_report(store: CellStore, folder: str | Path, cells=None,
                  template: Path = TEMPLATE) -> Path:
     """Write ``cells.csv``, ``results.md`` and ``figures/`` into ``folder``; returns the .md path.
 
-    ``cells`` (the suite's `Cell` list, or a set of cell keys) restricts the report to those
-    cells; by default every cell on disk is reported.
+    ``cells`` (`Cell` objects or keys) restricts the report to those cells. By default it
+    reports the cells of every run recorded in the folder (so a suite run in pieces, e.g. one
+    network at a time, reports as a whole), and where runs disagree on a (case, policy, engine)
+    (a retrained checkpoint, other episodes) the latest run's cell counts.
     """
     folder = Path(folder)
     folder.mkdir(parents=True, exist_ok=True)
@@ -422,6 +424,8 @@ def write_report(store: CellStore, folder: str | Path, cells=None,
     if cells is not None:
         keys = {c if isinstance(c, str) else c.key for c in cells}
         stored = [c for c in stored if c.record["key"] in keys]
+    else:
+        stored = latest_cells(stored, store.runs())
     stored.sort(key=lambda c: (c.case["network"], c.case["kind"], c.case["tf"] or 0,
                                c.case["index"], c.policy, c.engine))
     write_csv(stored, folder / "cells.csv")
@@ -443,6 +447,23 @@ def write_report(store: CellStore, folder: str | Path, cells=None,
     path = folder / "results.md"
     write_atomic(path, text.encode())
     return path
+
+
+def latest_cells(cells: list[CellScores], runs: list[dict]) -> list[CellScores]:
+    """The cells of the recorded runs, one per (case, policy, engine): the latest run's."""
+    if not runs:
+        return cells
+    run_of = {key: i for i, run in enumerate(runs) for key in run.get("cells", [])}
+    chosen: dict = {}
+    for cell in cells:
+        key = cell.record["key"]
+        if key not in run_of:
+            continue
+        group = (_case_key(cell), cell.policy, cell.engine)
+        rank = (run_of[key], cell.record["definition"]["episodes"])
+        if group not in chosen or rank > chosen[group][0]:
+            chosen[group] = (rank, cell)
+    return [cell for _, cell in chosen.values()]
 
 
 def _ablation_folder(store: CellStore) -> str:

@@ -9,6 +9,7 @@ a cell's weight is episodes × (network size) × a per-policy factor measured on
 from __future__ import annotations
 
 import logging
+from collections import defaultdict
 from dataclasses import dataclass
 from typing import Callable, Iterable
 
@@ -75,9 +76,10 @@ def run_cells(cells: Iterable[Cell], store: CellStore, workers: int = 1, progres
     return RunOutcome(computed, skipped)
 
 
-def projected_seconds(pending: list[Cell], records: list[dict]) -> tuple[float, int]:
-    """Projected compute seconds of ``pending`` from cells already run (in this folder or another
-    one), and how many pending cells had a measured (network, policy, engine) to go by.
+def projected_seconds(pending: list[Cell], records: list[dict]) -> tuple[dict, int]:
+    """Projected compute seconds of ``pending`` per (network, policy), from cells already run
+    (in this folder or another one), and how many pending cells had a measured (network,
+    policy, engine) to go by.
 
     Per (network, policy, engine): seconds to the first episode (setup) plus seconds per further
     episode. Cells with no measured match are projected by `cell_weight` times the median
@@ -100,15 +102,17 @@ def projected_seconds(pending: list[Cell], records: list[dict]) -> tuple[float, 
                          d["episodes"], d["engine"])
             per_weight.append(r["wall_s"] / max(cell_weight(probe), 1e-9))
     fallback = float(sorted(per_weight)[len(per_weight) // 2]) if per_weight else 0.0
-    total, matched = 0.0, 0
+    seconds: dict = defaultdict(float)
+    matched = 0
     for cell in pending:
         if cell.unavailable:
             continue
         key = (cell.case.network, cell.spec.name, cell.engine)
+        where = (cell.case.network, cell.policy)
         if key in rates:
             setup, per, n = rates[key]
-            total += setup / n + per / n * max(cell.episodes - 1, 0)
+            seconds[where] += setup / n + per / n * max(cell.episodes - 1, 0)
             matched += 1
         else:
-            total += fallback * cell_weight(cell)
-    return total, matched
+            seconds[where] += fallback * cell_weight(cell)
+    return dict(seconds), matched

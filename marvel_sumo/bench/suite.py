@@ -29,8 +29,8 @@ MARVEL = "marvel"
 ALL_POLICIES = (*BASELINES, *EXPERTS, MARVEL, CLAIRVOYANT)
 LEARNED = ("marvel",)
 
-DEFAULT_CASES = 20      # team cases per network and tf
-DEFAULT_EPISODES = 200  # episodes per cell
+DEFAULT_CASES = 24      # team cases per network and tf
+DEFAULT_EPISODES = 100  # episodes per cell
 DEFAULT_SCREEN = 50     # episodes per cell of a screened policy
 #: Policies run on the first `DEFAULT_SCREEN` episodes only: on SiouxFalls they trail the
 #: leaders or (rollout, a teacher) cost the most. Their paired differences use the common

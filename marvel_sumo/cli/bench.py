@@ -103,7 +103,7 @@ def run_suite(args) -> int:
     outcome = run_cells(cells, store, args.workers, progress=args.progress)
     print(f"{outcome.computed} cells computed, {outcome.skipped} already on disk, in "
           f"{args.output}")
-    path = write_report(store, args.report or args.output, cells)
+    path = write_report(store, args.report or args.output)
     print(f"report: {path}")
     return 0
 
@@ -120,10 +120,14 @@ def _plan(cells, store, args) -> int:
     done = store.done()
     pending = [c for c in cells if c.key not in done]
     records = store.records() + [r for folder in args.timings for r in CellStore(folder).records()]
-    seconds, matched = projected_seconds(pending, records)
+    projected, matched = projected_seconds(pending, records)
+    seconds = sum(projected.values())
     counts = Counter((c.case.network, c.case.kind) for c in pending)
     for (network, kind), n in sorted(counts.items()):
         print(f"{network:<24}{kind:<14}{n:>6} cells to run")
+    print("largest shares of the projected time:")
+    for (network, policy), s in sorted(projected.items(), key=lambda kv: -kv[1])[:10]:
+        print(f"  {network:<24}{policy:<22}{s / 3600:8.2f} cell-hours")
     print(f"{len(pending)} of {len(cells)} cells to run ({matched} with measured timings); "
           f"projected {seconds / 3600:.2f} cell-hours, about {seconds / args.workers / 60:.0f} "
           f"min with {args.workers} worker(s)")
@@ -135,11 +139,7 @@ def run_report(args) -> int:
     from marvel_sumo.bench.store import CellStore
     if not (args.folder / "cells").is_dir():
         raise MarvelError(f"{args.folder}: not a `bench suite` folder (no cells/)")
-    store = CellStore(args.folder)
-    runs = store.runs()
-    # The cells of the latest run (others in the folder are left out).
-    keys = set(runs[-1]["cells"]) if runs and "cells" in runs[-1] else None
-    print(f"report: {write_report(store, args.report or args.folder, keys)}")
+    print(f"report: {write_report(CellStore(args.folder), args.report or args.folder)}")
     return 0
 
 
