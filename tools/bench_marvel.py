@@ -2,8 +2,14 @@
 
     python tools/bench_marvel.py latency [--networks SiouxFalls Winnipeg] [--episodes 20]
     python tools/bench_marvel.py illustrative [--episodes 2000]
-    python tools/bench_marvel.py heldout [--teams 20] [--episodes 100] [--checkpoint FILE]
+    python tools/bench_marvel.py heldout [--network SiouxFalls] [--kind random|scout|mirror]
+                                         [--teams 20] [--episodes 100] [--checkpoint FILE]
     python tools/bench_marvel.py ablations [--train-episodes 1500] [--out DIR]   # Table I
+
+``heldout`` measures generalisation: missions (random teams per budget factor, or scout / mirror
+missions, `marvel_sumo.scenario.missions`) whose every OD pair is in the held-out split and whose
+seeds come from a stream training never draws from; for scout and mirror missions it also prints
+how often the scout passes the tail of the edge it could reveal (the detour share).
 
 Every comparison uses common random numbers (the same episode seeds for every policy) and prints
 team SOTA with its 95 % interval and the paired difference MARVEL − policy with its interval.
@@ -26,12 +32,14 @@ import torch  # noqa: E402
 
 from marvel_sumo.engine import GraphEngine  # noqa: E402
 from marvel_sumo.evaluate import episode_seeds, mean_interval, run_episodes  # noqa: E402
-from marvel_sumo.marvel.teams import HELD_OUT, split_team  # noqa: E402
+from marvel_sumo.scenario.missions import mission_and_situation  # noqa: E402
+from marvel_sumo.scenario.split import HELD_OUT  # noqa: E402
 from marvel_sumo.network import open_network  # noqa: E402
 from marvel_sumo.policies.base import CLAIRVOYANT, PolicySpec, available  # noqa: E402
 from marvel_sumo.scenario import Scenario, load_scenario, random_team  # noqa: E402
 
-BASELINES = ("let", "pi_tau", "reliable")
+BASELINES = ("let", "reliable", "hop", "expert", "rollout")
+_HELDOUT_STREAM = 4242
 
 
 class _Timed:
@@ -138,28 +146,46 @@ def illustrative(args) -> None:
         print(f"  marvel: A through node 13 in {np.mean([node13 in p for p in paths]):.1%}")
 
 
-def _heldout_jobs(args, tf: float) -> list[tuple[Scenario, list[int]]]:
-    network = open_network("SiouxFalls")
-    base = Scenario(name="SiouxFalls", network=network, robots=())
-    rng = np.random.default_rng([args.seed, 4242, int(round(tf * 1000))])
-    jobs = []
+def _heldout_jobs(args, kind: str, tf: float | None
+                  ) -> tuple[list[tuple[Scenario, list[int]]], list[int]]:
+    """Held-out missions with their episode seeds, and each mission's scout node (-1: none)."""
+    network = open_network(args.network)
+    base = Scenario(name=args.network, network=network, robots=())
+    jobs, scout_nodes = [], []
     for t in range(args.teams):
-        team = split_team(base, 2, tf, rng, HELD_OUT, args.holdout)
+        seed = int(np.random.SeedSequence([args.seed, _HELDOUT_STREAM, t,
+                                           int(round((tf or 0) * 1000))]).generate_state(1)[0])
+        scenario, situation = mission_and_situation(base, kind, seed, split=HELD_OUT,
+                                                    holdout=args.holdout,
+                                                    **({"tf": (tf,)} if tf else {}))
         seeds = list(episode_seeds(args.seed * 1000 + t, args.episodes))
-        jobs.append((base.with_robots(team, name=f"SiouxFalls_tf{tf:g}_{t}"), seeds))
-    return jobs
+        jobs.append((scenario.with_robots(scenario.robots, name=f"{scenario.name}_{t}"), seeds))
+        scout_nodes.append(int(network.tail[situation.edge]) if situation else -1)
+    return jobs, scout_nodes
+
+
+def _detour_share(jobs, scout_nodes, spec: PolicySpec) -> float:
+    """Share of episodes in which robot 1 passes the tail of the edge it could reveal."""
+    hits = [node in r.robots[1].path for (s, seeds), node in zip(jobs, scout_nodes)
+            for r in run_episodes(s, spec, seeds)]
+    return float(np.mean(hits))
 
 
 def heldout(args) -> None:
     torch.set_num_threads(1)
-    names = [*BASELINES, *args.extra, CLAIRVOYANT]
+    names = [*args.policies, *args.extra, CLAIRVOYANT]
     marvel = PolicySpec("marvel", {"checkpoint": args.checkpoint} if args.checkpoint else {})
-    for tf in args.tf:
-        jobs = _heldout_jobs(args, tf)
-        print(f"SiouxFalls tf {tf:g}: {args.teams} held-out 2-robot teams x {args.episodes} "
-              f"episodes")
+    for tf in (args.tf if args.kind == "random" else [None]):
+        jobs, scout_nodes = _heldout_jobs(args, args.kind, tf)
+        what = f"tf {tf:g}" if tf else f"{args.kind} missions"
+        print(f"{args.network} {what}: {args.teams} held-out missions x {args.episodes} "
+              f"episodes (same seeds for every policy)")
         _compare(jobs, names, marvel if args.marvel else None,
                  Path(args.cache) if args.cache else None)
+        if args.kind != "random":
+            for name in (["marvel"] if args.marvel else []) + list(args.policies):
+                spec = marvel if name == "marvel" else PolicySpec(name)
+                print(f"  detour share {name:<10} {_detour_share(jobs, scout_nodes, spec):.1%}")
 
 
 def ablations(args) -> None:
@@ -173,8 +199,9 @@ def ablations(args) -> None:
         if not path.is_file():
             cli(["train", "SiouxFalls", "-o", str(path), "--episodes", str(args.train_episodes),
                  "--expert-samples", "16", "--eval-episodes", "0", "--no-progress", *flags])
+    args.network = "SiouxFalls"
     for tf in args.tf:
-        jobs = _heldout_jobs(args, tf)
+        jobs, _ = _heldout_jobs(args, "random", tf)
         print(f"SiouxFalls tf {tf:g}: {args.teams} held-out teams x {args.episodes} episodes")
         full = None
         for name in variants:
@@ -198,6 +225,10 @@ def main() -> None:
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=illustrative)
     p = sub.add_parser("heldout")
+    p.add_argument("--network", default="SiouxFalls")
+    p.add_argument("--kind", choices=("random", "scout", "mirror"), default="random")
+    p.add_argument("--policies", nargs="*", default=list(BASELINES),
+                   help=f"baselines (default {' '.join(BASELINES)})")
     p.add_argument("--teams", type=int, default=20)
     p.add_argument("--episodes", type=int, default=100)
     p.add_argument("--tf", type=float, nargs="+", default=[0.95, 1.0, 1.05])

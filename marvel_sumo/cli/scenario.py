@@ -1,4 +1,10 @@
-"""`marvel-sumo scenario NETWORK -o FILE [--robots K] [--tf TF] [--seed S]`."""
+"""`marvel-sumo scenario NETWORK -o FILE [--kind KIND] [--robots K] [--tf TF] [--seed S]`.
+
+``--kind random`` (the default) writes the paper's random team; ``scout`` a mission where a
+low-priority robot can reveal an uncertain edge on the high-priority robot's route in time,
+``mirror`` one where it should not, ``mixed`` one of the three as training draws them
+(`marvel_sumo.scenario.missions` states the rule).
+"""
 
 from __future__ import annotations
 
@@ -7,15 +13,19 @@ from pathlib import Path
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.network import open_network, resolve_network
 from marvel_sumo.scenario import save_scenario, team_scenario
+from marvel_sumo.scenario.missions import KINDS
 
 
 def register(sub) -> None:
-    parser = sub.add_parser("scenario", help="write a random team mission on a network")
+    parser = sub.add_parser("scenario", help="write a team mission on a network")
     parser.add_argument("network", help="a folder, a *_net.tntp file, or a network name")
+    parser.add_argument("--kind", choices=KINDS, default="random",
+                        help="random team (default), scout or mirror mission, or mixed")
     parser.add_argument("-o", "--output", type=Path, required=True, help="scenario file (TOML)")
     parser.add_argument("--robots", type=int, default=2, help="team size (default 2)")
     parser.add_argument("--tf", type=float, default=1.0,
-                        help="budget factor of the high-priority robot (default 1.0)")
+                        help="budget factor of the high-priority robot (default 1.0; scout and "
+                             "mirror missions draw their own)")
     parser.add_argument("--fraction", type=float, default=0.1,
                         help="fraction of edges that are uncertain (default 0.1)")
     parser.add_argument("--seed", type=int, default=0, help="seed of the team and cost model")
@@ -25,9 +35,19 @@ def register(sub) -> None:
 def run(args) -> int:
     if args.robots < 1:
         raise MarvelError("--robots must be at least 1")
+    from marvel_sumo.scenario.missions import mission_and_situation
+
+    situation = None
     try:
-        scenario = team_scenario(open_network(args.network), args.robots, args.tf, args.seed,
-                                 fraction=args.fraction)
+        network = open_network(args.network)
+        if args.kind == "random":
+            scenario = team_scenario(network, args.robots, args.tf, args.seed,
+                                     fraction=args.fraction)
+        else:
+            base = team_scenario(network, 1, 1.0, args.seed, fraction=args.fraction)
+            scenario, situation = mission_and_situation(base.with_robots(()), args.kind,
+                                                        args.seed, robots=args.robots,
+                                                        tf=(args.tf,))
     except ValueError as exc:
         raise MarvelError(str(exc)) from None
     spec = args.network
@@ -36,5 +56,10 @@ def run(args) -> int:
     save_scenario(scenario, args.output, network=spec)
     for i in range(len(scenario.robots)):
         print(scenario.describe_robot(i))
+    if situation is not None:
+        net = scenario.network
+        print(f"situation: edge {net.edge_label(situation.edge)} (p = {situation.p:.2f}) on "
+              f"{scenario.robots[0].id}'s route, branch node {net.node_ids[situation.branch]}; "
+              f"predicted team gain of scouting {situation.team_gain:+.3f}")
     print(f"wrote {args.output}")
     return 0

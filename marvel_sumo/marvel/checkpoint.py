@@ -74,7 +74,15 @@ def build_model(card: dict[str, Any]) -> MarvelNet:
     """An untrained `MarvelNet` with the architecture the card describes."""
     m = card["model"]
     return MarvelNet(node_dim=m["node_dim"], hidden=m["hidden"], heads=m["heads"],
-                     layers=m["layers"], attention=m["attention"])
+                     layers=m["layers"], attention=m["attention"],
+                     choice_dim=len(choice_features(card)))
+
+
+def choice_features(card: dict[str, Any]) -> tuple[str, ...]:
+    """The choice features a checkpoint was trained with (cards before the scout features list
+    the first seven)."""
+    from marvel_sumo.marvel.features import CHOICE_FEATURES
+    return tuple(card["model"].get("choice_features", CHOICE_FEATURES[:7]))
 
 
 def load_model(path: str | Path) -> tuple[MarvelNet, dict[str, Any]]:

@@ -21,8 +21,10 @@ class TrainConfig:
     entropy_weight: float = 0.05      # β of the reveal bonus −β·Δ𝓗 (0 = "no entropy" ablation)
     expert: str = "rollout"           # "rollout" (team rollouts) or "paper" (one-step lookahead)
     expert_samples: int = 24          # sampled worlds per rollout-expert decision
+    expert_scouts: int = 1            # scout continuations of the rollout expert
     expert_mix: float = 0.5           # initial chance that the expert's choice is executed
-    teams: str = "random"             # "random" (fresh team per episode) or "scenario"
+    teams: str = "random"             # "random" (fresh mission per episode) or "scenario"
+    missions: str = "mixed"           # kind of the fresh missions: random|scout|mirror|mixed
     robots: int = 2                   # team size of random teams
     tf: tuple[float, ...] = (0.95, 1.0, 1.05)  # budget factors of the high-priority robot
     holdout: float = 0.2              # fraction of OD pairs kept out of training
@@ -42,6 +44,9 @@ class TrainConfig:
             raise MarvelError(f"expert must be 'rollout' or 'paper', got {self.expert!r}")
         if self.teams not in ("random", "scenario"):
             raise MarvelError(f"teams must be 'random' or 'scenario', got {self.teams!r}")
+        if self.missions not in ("random", "scout", "mirror", "mixed"):
+            raise MarvelError("missions must be one of random, scout, mirror, mixed, got "
+                              f"{self.missions!r}")
         if self.episodes < 1 or self.batch < 1:
             raise MarvelError("episodes and batch must be at least 1")
         if self.ce_weight <= 0 and self.pg_weight <= 0:

@@ -18,6 +18,19 @@ deciding robot's budget T_i so one network serves every budget.
 Choice features, per allowed out-edge e = (u, w): μ_e/T_i, σ_e/T_i, the robot's surrogate S(z)·P
 through e, z/4, whether e is the LET choice, and the information/teammate terms of w.
 
+Scout features (per choice e = (u, w), added for team exploration on real networks): for the
+most promising unknown edges x = (a, b) on teammates' routes (at most ``SCOUT_EDGES``, ranked
+by λ_j·(1 − p_x)), the value to teammate j of learning early that x is closed,
+
+    g_x = λ_j · (1 − p_x) · max(0, V_j(best route avoiding x, now) − V_j(its route to a, then
+          the best way around x))                      (V: the on-time surrogate S(z)·P),
+
+the lead ℓ_x(e) = (t_j(a) − t_i(a via e)) / T_i of the deciding robot over j at a (how early
+the reveal comes), and the deciding robot's own cost of passing a, c_x(e) = λ_i · (V_i(e, then
+LET) − V_i(e, then a, then LET)). The choice features are ``scout_gain`` = max_x g_x·S(ℓ/0.05),
+``scout_lead`` = ℓ of that x and ``scout_cost`` = c of that x. A checkpoint's card lists the
+features it was trained with; the builder serves exactly those (older cards: without these).
+
 Receptive field: after L message-passing layers the representation of the current node u and of
 its out-neighbours depends only on the nodes within L + 1 hops of u, so the graph handed to the
 network is the subgraph induced by that ball — the same result as the whole network, at a cost
@@ -43,7 +56,9 @@ NODE_FEATURES = ("ego_here", "ego_destination", "others_here", "others_destinati
                  "reveal_for_others", "ego_weight", "others_surrogate")
 EDGE_FEATURES = ("mu", "sigma", "p", "unknown", "open", "closed", "forward")
 CHOICE_FEATURES = ("mu", "sigma", "surrogate", "slack", "let_choice", "reveal_entropy",
-                   "reveal_for_others")
+                   "reveal_for_others", "scout_gain", "scout_lead", "scout_cost")
+#: Unknown teammate edges the scout features look at, per decision.
+SCOUT_EDGES = 3
 _CAP = 3.0  # cost-to-go in budgets, capped (unreachable nodes get the cap)
 
 
@@ -70,8 +85,14 @@ class FeatureBuilder:
     """Builds `DecisionInput` for observations on one network (static parts precomputed)."""
 
     def __init__(self, scenario: Scenario, embedding, hops: int,
-                 tables: ToGoCache | None = None) -> None:
+                 tables: ToGoCache | None = None,
+                 choice_features: tuple[str, ...] = CHOICE_FEATURES) -> None:
         net = scenario.network
+        unknown = sorted(set(choice_features) - set(CHOICE_FEATURES))
+        if unknown:
+            raise ValueError(f"unknown choice features {unknown}")
+        self.choice_features = tuple(choice_features)
+        self._choice_columns = [CHOICE_FEATURES.index(f) for f in choice_features]
         self.scenario = scenario
         self.embedding = embedding
         self.hops = hops
@@ -126,6 +147,7 @@ class FeatureBuilder:
                                  _CAP)
         columns[:, 10] = robot.weight
         reveal_for_others = np.zeros(n)
+        scouted: list[tuple[float, int, int, float]] = []  # (λ_j(1−p), edge, robot j, t_j(a))
         for j, other in enumerate(s.robots):
             if j == obs.robot or obs.team.status[j] in (ARRIVED, FAILED):
                 continue
@@ -135,6 +157,10 @@ class FeatureBuilder:
             other_togo = self.tables.get(other.destination, k)
             path = other_togo.tree.path(net, node)
             columns[net.head[path], 7] += other.weight
+            reach = t + np.concatenate([[0.0], np.cumsum(s.mu[path])]) if path else []
+            for step, e in enumerate(path[1:], start=1):
+                if state[e] == UNKNOWN and net.tail[e] != obs.node:
+                    scouted.append((other.weight * (1 - s.p[e]), e, j, float(reach[step])))
             ahead = np.array(path, dtype=np.int64)
             ahead = ahead[state[ahead] == UNKNOWN] if len(ahead) else ahead
             np.add.at(reveal_for_others, net.tail[ahead], other.weight * self._entropy[ahead])
@@ -156,11 +182,12 @@ class FeatureBuilder:
                             np.sqrt(np.maximum(var_path, 1e-9)), -8.0)
         let = np.zeros(len(choices))
         let[int(np.argmin(np.where(reach, mu_path, np.inf)))] = 1.0
-        choice_attr = np.stack([s.mu[choices] / budget, s.sigma[choices] / budget,
-                                path_value(obs.remaining, mu_path, var_path, togo.log_p[heads],
-                                           "sigmoid"),
+        own = path_value(obs.remaining, mu_path, var_path, togo.log_p[heads], "sigmoid")
+        scout = self._scout(obs, scouted, own, heads)
+        choice_attr = np.stack([s.mu[choices] / budget, s.sigma[choices] / budget, own,
                                 np.clip(z_choice / 4, -2, 2), let, unknown_out[heads],
-                                reveal_for_others[heads]], axis=1)
+                                reveal_for_others[heads], *scout], axis=1)
+        choice_attr = choice_attr[:, self._choice_columns]
         inside = self.ball(obs.node)
         local = np.full(n, -1, dtype=np.int64)
         local[inside] = np.arange(int(inside.sum()))
@@ -174,3 +201,48 @@ class FeatureBuilder:
                              choice_heads=torch.from_numpy(local[heads]),
                              choice_attr=torch.from_numpy(choice_attr.astype(np.float32)),
                              context=torch.from_numpy(x.mean(axis=0)))
+
+    def _scout(self, obs: Observation, scouted: list, own: np.ndarray, heads: np.ndarray
+               ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """``scout_gain``, ``scout_lead`` and ``scout_cost`` per choice (module docstring)."""
+        s = obs.scenario
+        k = obs.knowledge
+        robot = s.robots[obs.robot]
+        budget = max(robot.budget, 1e-9)
+        choices = obs.choices
+        gain = np.zeros(len(choices))
+        lead = np.zeros(len(choices))
+        cost = np.zeros(len(choices))
+        if "scout_gain" not in self.choice_features:
+            return gain, lead, cost
+        togo = self.tables.get(robot.destination, k)
+        for _, e, j, t_a in sorted(scouted, reverse=True)[:SCOUT_EDGES]:
+            other = s.robots[j]
+            a = int(s.network.tail[e])
+            node, t = robot_state(obs, j)
+            closed = np.array(k.state)
+            closed[e] = CLOSED
+            around = self.tables.tree(other.destination,
+                                      tuple(sorted((*k.closed_key, int(e)))), closed)
+            mu_to_a = t_a - t
+            now = path_value(other.budget - t, around.mu[node], around.var[node], 0.0,
+                             "sigmoid")
+            late = path_value(other.budget - t, mu_to_a + around.mu[a], around.var[a], 0.0,
+                              "sigmoid")
+            g = other.weight * (1 - s.p[e]) * max(0.0, float(now) - float(late))
+            if g <= 0:
+                continue
+            to_a = self.tables.tree(a, k.closed_key, k.state)
+            arrive = obs.time + s.mu[choices] + to_a.mu[heads]
+            ell = np.where(np.isfinite(arrive), (t_a - np.where(np.isfinite(arrive), arrive, 0))
+                           / budget, -_CAP)
+            value = g * on_time_surrogate(ell / 0.05)
+            via = path_value(obs.remaining - s.mu[choices] - to_a.mu[heads], togo.mu[a],
+                             s.sigma[choices] ** 2 + to_a.var[heads] + togo.var[a],
+                             togo.log_p[a], "sigmoid")
+            better = value > gain
+            gain = np.where(better, value, gain)
+            lead = np.where(better, np.clip(ell, -_CAP, _CAP), lead)
+            cost = np.where(better, robot.weight * (own - np.where(np.isfinite(via), via, 0.0)),
+                            cost)
+        return gain, lead, cost

@@ -44,12 +44,14 @@ class MarvelNet(nn.Module):
         layers: message-passing layers.
         attention: GAT layers (True) or GCN layers (the ablation).
         clip: C of the tanh clipping of the compatibilities.
+        choice_dim: number of choice features (the card's ``choice_features``).
 
     Shapes: ``forward(DecisionInput)`` → logits ``[C]`` over ``choice_heads``.
     """
 
     def __init__(self, node_dim: int, hidden: int = 128, heads: int = 8, layers: int = 2,
-                 attention: bool = True, clip: float = 10.0) -> None:
+                 attention: bool = True, clip: float = 10.0,
+                 choice_dim: int = len(CHOICE_FEATURES)) -> None:
         super().__init__()
         if hidden % heads:
             raise ValueError(f"hidden {hidden} is not divisible by heads {heads}")
@@ -63,8 +65,8 @@ class MarvelNet(nn.Module):
         self.attention = attention
         self.context = nn.Linear(node_dim, hidden)
         self.query = nn.Linear(2 * hidden, hidden)
-        self.key = nn.Linear(hidden + len(CHOICE_FEATURES), hidden)
-        self.prior = nn.Linear(len(CHOICE_FEATURES), 1)
+        self.key = nn.Linear(hidden + choice_dim, hidden)
+        self.prior = nn.Linear(choice_dim, 1)
 
     def forward(self, d: DecisionInput) -> torch.Tensor:
         h = F.elu(self.encode(d.x))

@@ -18,13 +18,23 @@ import torch
 
 from marvel_sumo.engine.observation import Observation
 from marvel_sumo.errors import MarvelError
-from marvel_sumo.marvel.checkpoint import load_model
+from marvel_sumo.marvel.checkpoint import choice_features, load_model
 from marvel_sumo.marvel.embedding import make_embedding
 from marvel_sumo.marvel.features import FeatureBuilder
 from marvel_sumo.marvel.model import MarvelNet
 from marvel_sumo.scenario.model import Scenario
 
 log = logging.getLogger(__name__)
+
+
+def limit_threads(threads: int) -> None:
+    """torch's and the BLAS libraries' thread pools to ``threads`` (decisions are small: on a
+    busy machine a 128×128 SVD in the embedding's Procrustes step took 1.4 s with two OpenBLAS
+    threads and 12 ms with one)."""
+    from threadpoolctl import threadpool_limits
+
+    torch.set_num_threads(threads)
+    threadpool_limits(limits=threads)
 
 #: The project's folder of shipped checkpoints (a sibling of the package).
 SHIPPED = Path(__file__).resolve().parents[2] / "policy"
@@ -83,7 +93,7 @@ class MarvelPolicy:
         self._builder = None
 
     def reset(self, scenario: Scenario, seed: int) -> None:
-        torch.set_num_threads(self.threads)
+        limit_threads(self.threads)
         source = self.checkpoint or (self._loaded if self._loaded == "<in memory>" else
                                      str(shipped_checkpoint(scenario)))
         if source != self._loaded:
@@ -95,7 +105,8 @@ class MarvelPolicy:
                          scenario.network.name)
         if self._builder is None or not self._builder.serves(scenario):
             self._builder = FeatureBuilder(scenario, self._embedding,
-                                           hops=self.card["model"]["layers"] + 1)
+                                           hops=self.card["model"]["layers"] + 1,
+                                           choice_features=choice_features(self.card))
         if self.sample:
             self._generator = torch.Generator().manual_seed(int(seed) & ((1 << 63) - 1))
 

@@ -11,6 +11,14 @@ numbers), and ties go to the LET choice.
 This is one step of policy improvement over LET (a rollout policy): it values information because
 a teammate's LET re-plans when a reveal cuts its path, which is exactly the effect of the paper's
 illustrative example (robot A detours to reveal an edge on robot B's path when B matters more).
+
+A detour that pays only after several steps is invisible to "one step, then LET": LET turns
+back at once. So the deciding robot's continuation is also tried as a *scout*: after its first
+step it heads (least μ) for the tail of one of the ``scouts`` most promising unknown edges on a
+teammate's route (ranked by λ_j · (1 − p_e)), and then for its destination. Each choice is
+valued by its best continuation — the mean over the same sampled worlds, never a per-world
+maximum, so the value stays that of a policy that cannot see the future (a rollout with several
+base policies, Bertsekas, *Rollout algorithms*, 2005).
 """
 
 from __future__ import annotations
@@ -49,9 +57,11 @@ class TeamRollout:
 
     Args:
         samples: sampled worlds per decision (all choices share them; Latin-hypercube draws).
+        scouts: scout continuations tried besides LET (0 = the one-step rollout).
     """
 
     samples: int = 32
+    scouts: int = 2
     name: str = field(default="rollout", init=False)
     _tables: ToGoCache | None = field(default=None, init=False, repr=False)
     _seed: int = field(default=0, init=False, repr=False)
@@ -72,25 +82,48 @@ class TeamRollout:
         best = max(range(len(values)), key=lambda c: (round(values[c], 9), -let_total[c]))
         return int(obs.choices[best])
 
+    def scout_targets(self, obs: Observation) -> list[int]:
+        """Tails of the unknown edges on teammates' LET routes, most promising first."""
+        if self.scouts <= 0:
+            return []
+        s = obs.scenario
+        net = s.network
+        state = obs.knowledge.state
+        ranked: dict[int, float] = {}
+        for j, robot in enumerate(s.robots):
+            if j == obs.robot or obs.team.status[j] in (ARRIVED, FAILED):
+                continue
+            node = int(obs.team.node[j] if obs.team.next_node[j] < 0 else obs.team.next_node[j])
+            route = self._tables.get(robot.destination, obs.knowledge).tree.path(net, node)
+            for e in route[1:]:
+                tail = int(net.tail[e])
+                if state[e] == UNKNOWN and tail != obs.node:
+                    score = robot.weight * (1.0 - s.p[e])
+                    ranked[tail] = max(ranked.get(tail, 0.0), score)
+        return sorted(ranked, key=lambda v: -ranked[v])[:self.scouts]
+
     def values(self, obs: Observation) -> np.ndarray:
-        """Mean team score of each choice over the sampled worlds."""
+        """Mean team score of each choice over the sampled worlds, by its best continuation."""
         s = obs.scenario
         rng = np.random.default_rng([self._seed, obs.robot, len(obs.path), 17])
         unknown = np.flatnonzero(obs.knowledge.state == UNKNOWN)
         opens = stratified_uniforms(rng, (self.samples, len(unknown))) < s.p[unknown]
         draws = stratified_uniforms(rng, (self.samples, len(s.robots), len(s.mu)))
         costs = s.travel_time.quantile(s.mu, s.sigma, draws)
-        total = np.zeros(len(obs.choices))
+        targets = [-1] + self.scout_targets(obs)
+        total = np.zeros((len(targets), len(obs.choices)))
         for m in range(self.samples):
             is_open = obs.knowledge.state != CLOSED
             is_open[unknown] = opens[m]
-            for c, edge in enumerate(obs.choices):
-                total[c] += self._simulate(obs, int(edge), is_open, costs[m])
-        return total / self.samples
+            for t, via in enumerate(targets):
+                for c, edge in enumerate(obs.choices):
+                    total[t, c] += self._simulate(obs, int(edge), is_open, costs[m], via)
+        return total.max(axis=0) / self.samples
 
-    def _simulate(self, obs: Observation, first: int, is_open: np.ndarray, cost: np.ndarray
-                  ) -> float:
-        """One rollout from the state ``obs`` sees, robot ``obs.robot`` taking ``first``."""
+    def _simulate(self, obs: Observation, first: int, is_open: np.ndarray, cost: np.ndarray,
+                  via: int = -1) -> float:
+        """One rollout from the state ``obs`` sees, robot ``obs.robot`` taking ``first`` (and
+        then heading for ``via`` first, when given)."""
         s = obs.scenario
         net = s.network
         team = obs.team
@@ -137,15 +170,30 @@ class TeamRollout:
             edges = out[state[out] == OPEN]
             if len(edges) == 0:
                 continue
-            tree = self._tables.tree(robot.destination, closed_key, state)
+            target = robot.destination
+            if j == obs.robot and via >= 0:
+                if node == via:
+                    via = -1
+                else:
+                    target = via
+            tree = self._tables.tree(target, closed_key, state)
             heads = net.head[edges]
             total = s.mu[edges] + tree.mu[heads]
             best = int(np.argmin(total))
             if not np.isfinite(total[best]):
-                continue
+                if target == robot.destination:
+                    continue
+                via, target = -1, robot.destination
+                tree = self._tables.tree(target, closed_key, state)
+                total = s.mu[edges] + tree.mu[heads]
+                best = int(np.argmin(total))
+                if not np.isfinite(total[best]):
+                    continue
             edge = int(edges[best])
             head = int(heads[best])
-            if not scored[j] and not (state[tree.path(net, head)] == UNKNOWN).any():
+            # (a scouting robot's route ahead is not fixed yet: it is scored on arrival)
+            if target == robot.destination and not scored[j] and \
+                    not (state[tree.path(net, head)] == UNKNOWN).any():
                 scored[j] = True
                 score += robot.weight * float(path_on_time(
                     robot.budget - now, total[best], s.sigma[edge] ** 2 + tree.var[head]))

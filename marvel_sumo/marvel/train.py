@@ -1,8 +1,9 @@
 """Training (paper Algorithm 1, eq. 15–21): online expert-augmented policy gradient.
 
-Each episode puts a fresh team on the network (a random team from the training split of OD pairs,
-or the scenario's own team), runs it on the graph engine with every robot driven by the network,
-and records at each decision with more than one choice:
+Each episode puts a fresh mission on the network (from the training split of OD pairs: a random
+team, a scout mission or a mirror mission, `marvel_sumo.scenario.missions`, in the shares of
+``missions = "mixed"``; or the scenario's own team), runs it on the graph engine with every
+robot driven by the network, and records at each decision with more than one choice:
 
 - the expert's choice a* (the team rollout expert, or the paper's one-step expert) — the
   cross-entropy target, L_CE = −log π(a* | s)                                        (eq. 15);
@@ -16,6 +17,10 @@ the surrogate as a state-dependent baseline and the reveal bonus, for on-policy 
 
     A_t = J − Φ_team(s_t) − β·Δ𝓗_t,     L_PG = −A_t · log π(a_t | s_t)                (eq. 16, 20)
     L = w_CE · mean L_CE + w_PG · mean L_PG                                             (eq. 21)
+
+Imitation is DAgger-style (Ross, Gordon & Bagnell, 2011): the expert labels the states the
+*learner's own* rollouts visit, so the policy learns to recover from its own mistakes; the
+expert's action is executed with probability β = ``expert_mix`` decaying to 0 (DAgger's β_i).
 
 Adam, lr 1e-3 decayed ×0.95 every 100 epochs (an epoch = one update over ``batch`` episodes).
 Checkpoints (state_dict + model card + optimiser state) are written every ``checkpoint_every``
@@ -46,9 +51,10 @@ from marvel_sumo.marvel.checkpoint import build_model, load_checkpoint, save_che
 from marvel_sumo.marvel.embedding import make_embedding
 from marvel_sumo.marvel.features import (CHOICE_FEATURES, EDGE_FEATURES, NODE_FEATURES,
                                          FeatureBuilder)
-from marvel_sumo.marvel.policy import MarvelPolicy
+from marvel_sumo.marvel.policy import MarvelPolicy, limit_threads
 from marvel_sumo.marvel.rollout import TeamRollout
-from marvel_sumo.marvel.teams import HELD_OUT, TRAIN, split_team
+from marvel_sumo.scenario.missions import mission
+from marvel_sumo.scenario.split import HELD_OUT, TRAIN
 from marvel_sumo.policies.base import PolicySpec
 from marvel_sumo.policies.expert import Expert, reveal_entropy, team_surrogate
 from marvel_sumo.scenario.model import Scenario
@@ -129,11 +135,10 @@ def episode_team(config: TrainConfig, scenarios: Sequence[Scenario], episode: in
     """The team of training episode ``episode``."""
     if config.teams == "scenario":
         return scenarios[episode % len(scenarios)]
-    base = scenarios[0]
-    rng = np.random.default_rng([config.seed, _TRAIN_STREAM, episode, 1])
-    tf = float(rng.choice(config.tf))
-    team = split_team(base, config.robots, tf, rng, TRAIN, config.holdout)
-    return base.with_robots(team, name=f"{base.network.name}_train")
+    seed = int(np.random.SeedSequence([config.seed, _TRAIN_STREAM, episode, 1])
+               .generate_state(1)[0])
+    return mission(scenarios[0], config.missions, seed, split=TRAIN, holdout=config.holdout,
+                   robots=config.robots, tf=config.tf)
 
 
 def model_card(config: TrainConfig, scenarios: Sequence[Scenario], node_dim: int,
@@ -162,14 +167,16 @@ def model_card(config: TrainConfig, scenarios: Sequence[Scenario], node_dim: int
 
 
 def make_expert(config: TrainConfig):
-    return TeamRollout(samples=config.expert_samples) if config.expert == "rollout" else Expert()
+    return (TeamRollout(samples=config.expert_samples, scouts=config.expert_scouts)
+            if config.expert == "rollout" else Expert())
 
 
 def evaluate_policy(policy, scenarios: Sequence[Scenario], config: TrainConfig) -> dict:
     """Team SOTA of ``policy`` (and of LET, for reference) on the evaluation episodes.
 
     Scenario teams: each scenario with ``eval_episodes`` common-random-number episodes. Random
-    teams: ``eval_episodes`` episodes spread over 20 held-out teams per budget factor.
+    teams: ``eval_episodes`` episodes spread over 10 held-out random teams per budget factor
+    and 10 held-out scout missions.
     """
     engine = GraphEngine()
     let = PolicySpec("let").build()
@@ -179,13 +186,18 @@ def evaluate_policy(policy, scenarios: Sequence[Scenario], config: TrainConfig) 
     else:
         base = scenarios[0]
         jobs = []
-        per_team = max(1, config.eval_episodes // (20 * len(config.tf)))
+        per_team = max(1, config.eval_episodes // (10 * (len(config.tf) + 1)))
         for tf in config.tf:
-            rng = np.random.default_rng([seed, 99, int(round(tf * 1000))])
-            for t in range(20):
-                team = split_team(base, config.robots, tf, rng, HELD_OUT, config.holdout)
-                jobs.append((base.with_robots(team, name=f"{base.network.name}_tf{tf:g}"),
+            for t in range(10):
+                team = mission(base, "random", 10_000 * t + 99, split=HELD_OUT,
+                               holdout=config.holdout, robots=config.robots, tf=(tf,))
+                jobs.append((team.with_robots(team.robots, name=f"{base.network.name}_tf{tf:g}"),
                              per_team))
+        for t in range(10):
+            scout = mission(base, "scout", 10_000 * t + 98, split=HELD_OUT,
+                            holdout=config.holdout, robots=config.robots)
+            jobs.append((scout.with_robots(scout.robots, name=f"{base.network.name}_scout"),
+                         per_team))
     results: dict[str, dict] = {}
     for scenario, episodes in jobs:
         entry = results.setdefault(scenario.name, {"marvel": [], "let": [], "episodes": 0})
@@ -204,7 +216,7 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
           command: str = "", resume: bool = False, progress: bool = True) -> dict:
     """Train, checkpointing to ``output``; returns the final model card."""
     config.check()
-    torch.set_num_threads(config.threads)
+    limit_threads(config.threads)
     output = Path(output)
     started_episode, wall_before, history = 0, 0.0, {}
     resume_command, resumed = command, []
@@ -213,7 +225,8 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
     builder = FeatureBuilder(scenarios[0], embedding, hops=config.layers + 1)
     model = build_model({"model": {"node_dim": builder.node_dim, "hidden": config.hidden,
                                    "heads": config.heads, "layers": config.layers,
-                                   "attention": config.attention}})
+                                   "attention": config.attention,
+                                   "choice_features": list(CHOICE_FEATURES)}})
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
     if resume:
         payload = load_checkpoint(output)

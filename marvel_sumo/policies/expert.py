@@ -131,7 +131,10 @@ class ToGoCache:
         self._var = scenario.sigma ** 2
 
     def serves(self, scenario: Scenario) -> bool:
-        return self.scenario.network is scenario.network and self.scenario.mu is scenario.mu
+        """Same network, the same μ array and the same traversal probabilities."""
+        mine = self.scenario
+        return (mine.network is scenario.network and mine.mu is scenario.mu
+                and (mine.p is scenario.p or np.array_equal(mine.p, scenario.p)))
 
     def tree(self, destination: int, closed_key: tuple, state: np.ndarray) -> ToGoTree:
         """The tree for ``destination`` when the edges in ``closed_key`` are known closed."""
