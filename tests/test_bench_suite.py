@@ -156,7 +156,7 @@ def test_quick_suite_runs_and_resumes(tmp_path, networks_dir, capsys):
     assert (tmp_path / "docs" / "results.md").read_text().count("### SiouxFalls") == 1
 
 
-def fake_scout_mission(network, index, seed):
+def fake_scout_mission(base, kind, seed, **options):
     """Stands in for the scenario package's generator: the illustrative B-first mission."""
     return illustrative_cases()[0].build()
 
@@ -170,7 +170,7 @@ def test_scout_cases_call_the_generator_and_reach_the_report(tmp_path, monkeypat
     store = CellStore(tmp_path)
     run_cells(cells, store, progress=False)
     text = write_report(store, tmp_path, cells).read_text()
-    assert "illustrative: 2 missions" in text
+    assert "**Scout missions** (illustrative: 2 missions" in text
     cases._build.cache_clear()
 
 

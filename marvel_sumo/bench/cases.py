@@ -6,11 +6,12 @@ Three kinds, one protocol (``definition`` for the cell key, ``build`` for the sc
   tf ∈ {0.95, 1.0, 1.05}; robot B with λ = 0.3 and budget 1.2 · t_LET. Case i is the same team
   (OD pairs) at every tf, with the same episode seeds, so only the budget changes along tf.
   Both OD pairs are drawn
-  from the *held-out* 20 % of OD pairs (`marvel_sumo.marvel.teams`), so no evaluated team was
+  from the *held-out* 20 % of OD pairs (`marvel_sumo.scenario.split`), so no evaluated team was
   seen by a shipped MARVEL policy in training. The network's cost model and uncertain edges are
   the scenario-seed-0 ones every command and the training use.
 - ``scout``: a mission where a teammate's detour can reveal a closure for the high-weight robot,
-  made by :func:`scout_generator` (the scenario package's mission generator, when present).
+  and ``mirror``: the same geometry where it should not detour (`marvel_sumo.scenario.missions`,
+  found through :func:`scout_generator`), held out of training by the edge they scout.
 - ``illustrative``: the paper's Fig. 1 scenarios shipped in ``scenarios/``, whose exact
   Bayes-optimal and clairvoyant team values are known (`ILLUSTRATIVE_TARGETS`).
 """
@@ -27,12 +28,14 @@ import numpy as np
 
 from marvel_sumo.scenario.model import Scenario
 
-TEAM, SCOUT, ILLUSTRATIVE = "team", "scout", "illustrative"
+TEAM, SCOUT, MIRROR, ILLUSTRATIVE = "team", "scout", "mirror", "illustrative"
 TF_VALUES = (0.95, 1.0, 1.05)
 HOLDOUT = 0.2  # the training split's held-out share of OD pairs (TrainConfig.holdout)
 
-#: Where the scout-mission generator lives: ``module:function(network, index, seed) -> Scenario``.
-SCOUT_GENERATOR = "marvel_sumo.scenario.missions:scout_mission"
+#: Where the mission generator lives: ``module:function(base, kind, seed, **options) -> Scenario``.
+SCOUT_GENERATOR = "marvel_sumo.scenario.missions:mission"
+#: Mission seeds of the suite start here (well away from the seeds training draws missions with).
+MISSION_SEED = 900_000
 
 SCENARIOS = Path(__file__).resolve().parents[2] / "scenarios"
 
@@ -68,8 +71,8 @@ class Case:
     def label(self) -> str:
         if self.kind == TEAM:
             return f"{self.network} team tf={self.tf:g} #{self.index}"
-        if self.kind == SCOUT:
-            return f"{self.network} scout #{self.index}"
+        if self.kind in (SCOUT, MIRROR):
+            return f"{self.network} {self.kind} #{self.index}"
         return self.network
 
     def build(self) -> Scenario:
@@ -79,17 +82,18 @@ class Case:
 @lru_cache(maxsize=64)
 def _build(case: Case) -> Scenario:
     if case.kind == TEAM:
-        from marvel_sumo.marvel.teams import HELD_OUT, split_team
+        from marvel_sumo.scenario.split import HELD_OUT, split_team
         base = _base(case.network)
         rng = np.random.default_rng([case.seed, 4242, case.index])  # the same team at every tf
         team = split_team(base, 2, case.tf, rng, HELD_OUT, HOLDOUT)
         return base.with_robots(team, name=f"{case.network}_tf{case.tf:g}_{case.index}")
-    if case.kind == SCOUT:
+    if case.kind in (SCOUT, MIRROR):
         generator = scout_generator()
         if generator is None:
             raise LookupError(f"no scout-mission generator ({SCOUT_GENERATOR})")
-        from marvel_sumo.network import open_network
-        return generator(open_network(case.network), case.index, case.seed)
+        from marvel_sumo.scenario.split import HELD_OUT
+        seed = MISSION_SEED + 1000 * case.seed + case.index
+        return generator(_base(case.network), case.kind, seed, split=HELD_OUT, holdout=HOLDOUT)
     if case.kind == ILLUSTRATIVE:
         from marvel_sumo.scenario import load_scenario
         return load_scenario(SCENARIOS / f"{case.network}.toml")
@@ -119,11 +123,12 @@ def team_cases(network: str, per_tf: int, seed: int = 0,
     return [Case(network, TEAM, tf, i, seed) for tf in tfs for i in range(per_tf)]
 
 
-def scout_cases(network: str, count: int, seed: int = 0) -> list[Case]:
-    """``count`` scout missions, or none where the generator is missing (the report says so)."""
+def scout_cases(network: str, count: int, seed: int = 0, kind: str = SCOUT) -> list[Case]:
+    """``count`` scout (or mirror) missions, or none where the generator is missing (the report
+    says so)."""
     if count <= 0 or scout_generator() is None:
         return []
-    return [Case(network, SCOUT, None, i, seed) for i in range(count)]
+    return [Case(network, kind, None, i, seed) for i in range(count)]
 
 
 def illustrative_cases() -> list[Case]:

@@ -18,7 +18,8 @@ from collections import defaultdict
 from pathlib import Path
 from string import Template
 
-from marvel_sumo.bench.cases import ILLUSTRATIVE, ILLUSTRATIVE_TARGETS, SCOUT, SCOUT_GENERATOR, TEAM
+from marvel_sumo.bench.cases import (ILLUSTRATIVE, ILLUSTRATIVE_TARGETS, MIRROR, SCOUT,
+                                     SCOUT_GENERATOR, TEAM)
 from marvel_sumo.bench.cells import GRAPH, SUMO
 from marvel_sumo.bench.plots import grouped_bars, on_time_vs_budget
 from marvel_sumo.bench.stats import CellScores, Estimate, estimate, gap_share, load_cells, paired
@@ -59,7 +60,7 @@ class Results:
     def __init__(self, cells: list[CellScores]) -> None:
         self.cells = cells
         self.team: dict = defaultdict(lambda: defaultdict(lambda: defaultdict(dict)))
-        self.scout: dict = defaultdict(lambda: defaultdict(dict))
+        self.missions: dict = defaultdict(lambda: defaultdict(lambda: defaultdict(dict)))
         self.illustrative: dict = defaultdict(dict)
         self.sumo: dict = defaultdict(lambda: defaultdict(dict))
         self.unavailable: dict = {}
@@ -73,8 +74,8 @@ class Results:
             if cell.engine == GRAPH and case["kind"] == TEAM:
                 self.team[case["network"]][case["tf"]][cell.policy].setdefault(episodes, {})[
                     key] = cell
-            elif cell.engine == GRAPH and case["kind"] == SCOUT:
-                self.scout[case["network"]][cell.policy][key] = cell.scores
+            elif cell.engine == GRAPH and case["kind"] in (SCOUT, MIRROR):
+                self.missions[case["kind"]][case["network"]][cell.policy][key] = cell.scores
             elif case["kind"] == ILLUSTRATIVE:
                 self.illustrative[case["network"]][cell.policy] = cell
             if cell.engine == SUMO or case["kind"] == TEAM:
@@ -227,32 +228,39 @@ def _sizes(verdicts: list) -> str:
 
 
 def _scout_section(results: Results) -> str:
-    if not results.scout:
+    """(b): scout missions (a teammate's detour pays) and mirror missions (it does not)."""
+    if not results.missions:
         from marvel_sumo.bench.cases import scout_generator
         if scout_generator() is None:
             return (f"Not run: the scout-mission generator (`{SCOUT_GENERATOR}`) is not on this "
                     "commit.")
-        return "Not run (`--scouts 0`)."
-    networks = sorted(results.scout)
-    methods = _order({m for n in networks for m in results.scout[n] if ":" not in m})
+        return "Not run (`--scouts 0 --mirrors 0`)."
+    return "\n\n".join(_mission_table(kind, results.missions[kind])
+                        for kind in (SCOUT, MIRROR) if kind in results.missions)
+
+
+def _mission_table(kind: str, by_network: dict) -> str:
+    networks = sorted(by_network)
+    methods = _order({m for n in networks for m in by_network[n] if ":" not in m})
     out = ["| method | " + " | ".join(networks) + " |", "|---|" + "---|" * len(networks)]
     for m in methods:
         out.append(f"| {m} | " + " | ".join(
-            _fmt(estimate(list(results.scout[n].get(m, {}).values()))) for n in networks) + " |")
-    diffs = []
+            _fmt(estimate(list(by_network[n].get(m, {}).values()))) for n in networks) + " |")
+    rows = {"MARVEL − best baseline (paired)": [], "MARVEL − rollout (paired)": [],
+            "MARVEL − let (paired)": []}
     for n in networks:
-        scored = [(estimate(list(results.scout[n][m].values())).mean, m) for m in BASELINES
-                  if m in results.scout[n]]
-        if not scored or MARVEL not in results.scout[n]:
-            diffs.append("–")
-            continue
-        best = max(scored)[1]
-        diffs.append(f"{_fmt(paired(results.scout[n][MARVEL], results.scout[n][best]), True)}"
-                     f" vs {best}")
-    out.append("| MARVEL − best baseline (paired) | " + " | ".join(diffs) + " |")
-    counts = ", ".join(f"{n}: {max(len(v) for v in results.scout[n].values())} missions"
+        table = by_network[n]
+        scored = [(estimate(list(table[m].values())).mean, m) for m in BASELINES if m in table]
+        best = max(scored)[1] if scored else None
+        for label, other in zip(rows, (best, "rollout", "let")):
+            ok = MARVEL in table and other in table
+            rows[label].append(_fmt(paired(table[MARVEL], table[other]), True)
+                               + (f" vs {other}" if other == best else "") if ok else "–")
+    out += [f"| {label} | " + " | ".join(values) + " |" for label, values in rows.items()]
+    counts = ", ".join(f"{n}: {max(len(v) for v in by_network[n].values())} missions"
                        for n in networks)
-    return f"{counts}.\n\n" + "\n".join(out)
+    return f"**{kind.capitalize()} missions** ({counts}; mean over missions ± 95 % half-width)." \
+        f"\n\n" + "\n".join(out)
 
 
 def _illustrative_section(results: Results) -> str:

@@ -12,8 +12,8 @@ import logging
 from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
-from marvel_sumo.bench.cases import (TF_VALUES, Case, illustrative_cases, scout_cases,
-                                     team_cases)
+from marvel_sumo.bench.cases import (MIRROR, TF_VALUES, Case, illustrative_cases,
+                                     scout_cases, team_cases)
 from marvel_sumo.bench.cells import GRAPH, SUMO, Cell, file_digest
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.policies.base import CLAIRVOYANT, PolicySpec
@@ -36,7 +36,8 @@ DEFAULT_SCREEN = 50     # episodes per cell of a screened policy
 #: leaders or (rollout, a teacher) cost the most. Their paired differences use the common
 #: episodes (episode seeds are a prefix: episode k is the same in a 50- and a 200-episode cell).
 SCREENED = ("pi_tau", "fma", "dot-path", "pql", "rao", "ddp", "rollout")
-DEFAULT_SCOUTS = 10     # scout missions per network
+DEFAULT_SCOUTS = 12     # scout missions per network
+DEFAULT_MIRRORS = 6     # mirror missions (where scouting does not pay) per network
 ABLATIONS = Path(__file__).resolve().parents[2] / "policy" / "ablations"
 
 
@@ -51,6 +52,7 @@ class SuiteConfig:
         screened: policies that run only the first ``screen_episodes`` episodes of a case.
         screen_episodes: their episodes per cell.
         scouts: scout missions per network (none where the generator is missing).
+        mirrors: mirror missions per network (a robot should not detour).
         policies: the methods.
         tfs: robot A's budget factors.
         seed: the suite seed the teams and missions are drawn from.
@@ -67,6 +69,7 @@ class SuiteConfig:
     screened: tuple[str, ...] = SCREENED
     screen_episodes: int = DEFAULT_SCREEN
     scouts: int = DEFAULT_SCOUTS
+    mirrors: int = DEFAULT_MIRRORS
     policies: tuple[str, ...] = ALL_POLICIES
     tfs: tuple[float, ...] = TF_VALUES
     seed: int = 0
@@ -84,7 +87,7 @@ class SuiteConfig:
     def quick(cls, **changes) -> "SuiteConfig":
         """A few minutes: SiouxFalls, one case per tf, 20 episodes, every policy."""
         return replace(cls(networks=("SiouxFalls",), cases=1, episodes=20, screen_episodes=10,
-                           scouts=1,
+                           scouts=1, mirrors=1,
                            illustrative_episodes=200, sumo_cases=1, sumo_episodes=2), **changes)
 
     def episodes_of(self, policy: str) -> int:
@@ -102,6 +105,7 @@ def suite_cells(config: SuiteConfig) -> list[Cell]:
     for network in config.networks:
         cases = team_cases(network, config.cases, config.seed, config.tfs)
         cases += scout_cases(network, config.scouts, config.seed)
+        cases += scout_cases(network, config.mirrors, config.seed, MIRROR)
         cells += [_cell(case, name, config.episodes_of(name)) for case in cases
                   for name in config.policies]
         cells += _ablation_cells(config, network, cases)

@@ -47,6 +47,8 @@ def _register_suite(family) -> None:
                    help=f"episodes per cell of a screened policy (default {d.screen_episodes})")
     p.add_argument("--scouts", type=int, default=d.scouts,
                    help=f"scout missions per network (default {d.scouts})")
+    p.add_argument("--mirrors", type=int, default=d.mirrors,
+                   help=f"mirror missions (scouting does not pay) per network (default {d.mirrors})")
     p.add_argument("--illustrative-episodes", type=int, default=d.illustrative_episodes)
     p.add_argument("--policies", nargs="+", default=list(ALL_POLICIES))
     p.add_argument("--tf", type=float, nargs="+", default=list(d.tfs),
@@ -89,7 +91,7 @@ def run_suite(args) -> int:
         config = SuiteConfig.quick(**chosen)
     else:
         config = SuiteConfig(networks=tuple(args.networks), cases=args.cases,
-                             episodes=args.episodes, scouts=args.scouts,
+                             episodes=args.episodes, scouts=args.scouts, mirrors=args.mirrors,
                              screen_episodes=args.screen_episodes,
                              illustrative_episodes=args.illustrative_episodes, **chosen)
     cells = suite_cells(config)
