@@ -79,7 +79,7 @@ class Results:
             elif case["kind"] == ILLUSTRATIVE:
                 self.illustrative[case["network"]][cell.policy] = cell
             if cell.engine == SUMO or case["kind"] == TEAM:
-                self.sumo[case["network"]][(cell.policy, cell.engine, episodes)][key] = cell.scores
+                self.sumo[case["network"]][(cell.policy, cell.engine)][key] = cell.scores
 
     def team_scores(self, network: str, tf: float, policy: str) -> Scores:
         """The main comparison's per-case scores (the most common episode count of the cell)."""
@@ -313,18 +313,21 @@ def _ablation_section(results: Results, folder: str) -> str:
 
 
 def _sumo_section(results: Results) -> str:
+    """(e): SUMO cells against the graph engine's cells of the same cases, on the same seeds
+    (the graph side on the SUMO cells' episodes, the first ones of its own)."""
     rows = []
     for network in sorted(results.sumo):
         table = results.sumo[network]
-        for (policy, engine, episodes), scores in sorted(table.items()):
+        for (policy, engine), sumo in sorted(table.items()):
             if engine != SUMO:
                 continue
-            graph = {k: v for k, v in table.get((policy, GRAPH, episodes), {}).items()
-                     if k in scores}
-            rows.append(f"| {network} | {policy} | {len(scores)} × {episodes} | "
+            graph = {k: v[:len(sumo[k])] for k, v in table.get((policy, GRAPH), {}).items()
+                     if k in sumo}
+            episodes = max(len(v) for v in sumo.values())
+            rows.append(f"| {network} | {policy} | {len(sumo)} × {episodes} | "
                         f"{_fmt(estimate(list(graph.values())))} | "
-                        f"{_fmt(estimate(list(scores.values())))} | "
-                        f"{_fmt(paired(scores, graph), True)} |")
+                        f"{_fmt(estimate(list(sumo.values())))} | "
+                        f"{_fmt(paired(sumo, graph), True)} |")
     if not rows:
         return "Not run (pass `--sumo`; SUMO episodes take seconds each)."
     head = ["| network | method | cases × episodes | graph engine | SUMO | SUMO − graph (paired "

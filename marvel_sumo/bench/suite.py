@@ -154,14 +154,20 @@ def _ablation_cells(config: SuiteConfig, network: str, cases: list[Case]) -> lis
 
 
 def _sumo_cells(config: SuiteConfig) -> list[Cell]:
+    """SUMO cells, and their graph-engine counterparts where the main comparison lacks them
+    (the report pairs a SUMO cell with the first episodes of the graph cell of its case)."""
     options = (("demand_scale", config.sumo_demand_scale),)
     cells = []
     for network in config.sumo_networks:
-        cases = team_cases(network, config.sumo_cases, config.seed, (1.0,))
-        for case in cases:
+        for case in team_cases(network, config.sumo_cases, config.seed, (1.0,)):
+            covered = (network in config.networks and case.index < config.cases
+                       and 1.0 in config.tfs)
             for name in config.sumo_policies:
-                graph = _cell(case, name, config.sumo_episodes)
-                cells += [graph, replace(graph, engine=SUMO, engine_options=options)]
+                sumo = _cell(case, name, config.sumo_episodes, SUMO, options)
+                cells.append(sumo)
+                if not (covered and name in config.policies
+                        and config.episodes_of(name) >= config.sumo_episodes):
+                    cells.append(_cell(case, name, config.sumo_episodes))
     return cells
 
 
