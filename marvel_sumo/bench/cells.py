@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import logging
 import time
 from collections import Counter
 from dataclasses import dataclass, field
@@ -25,8 +24,6 @@ from marvel_sumo.bench.cases import Case
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.evaluate import episode_seeds, mean_interval, run_episodes
 from marvel_sumo.policies.base import PolicySpec
-
-log = logging.getLogger(__name__)
 
 CELL_FORMAT = 1
 GRAPH, SUMO = "graph", "sumo"
@@ -94,7 +91,7 @@ class Cell:
 
 
 def run_cell(cell: Cell) -> tuple[dict, np.ndarray]:
-    """Run ``cell``: its record (plain data) and the per-episode on-time matrix (episodes × robots).
+    """Run ``cell``: its record (plain data) and its on-time matrix (episodes × robots, uint8).
 
     A policy that cannot be built for the case (a `MarvelError`, such as a missing checkpoint)
     gives an ``unavailable`` record with the reason and an empty matrix; anything else raises.

@@ -141,7 +141,8 @@ def _team_section(results: Results, figures: Path, relative: str) -> tuple[str, 
                 verdicts.append((network, tf, None, best, None))
                 continue
             diff = paired(marvel, results.team_scores(network, tf, best))
-            share = gap_share(table[MARVEL][tf].mean, best_e.mean, bound.mean) if bound else math.nan
+            share = (gap_share(table[MARVEL][tf].mean, best_e.mean, bound.mean) if bound
+                     else math.nan)
             rows["best baseline"].append(f"{best} ({best_e.mean:.3f})")
             rows["MARVEL − best baseline (paired)"].append(_fmt(diff, signed=True))
             rows["  half-width, cases fixed"].append(f"{diff.half_episode:.3f}")

@@ -8,8 +8,7 @@ prints the half-width each run achieved.
 
 from __future__ import annotations
 
-import logging
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 from marvel_sumo.bench.cases import (MIRROR, TF_VALUES, Case, illustrative_cases,
@@ -17,8 +16,6 @@ from marvel_sumo.bench.cases import (MIRROR, TF_VALUES, Case, illustrative_cases
 from marvel_sumo.bench.cells import GRAPH, SUMO, Cell, file_digest
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.policies.base import CLAIRVOYANT, PolicySpec
-
-log = logging.getLogger(__name__)
 
 PAPER_NETWORKS = ("SiouxFalls", "Berlin-Friedrichshain", "Anaheim", "Winnipeg")
 #: The paper's baselines and ours: the methods MARVEL is compared with ("best baseline").
@@ -81,7 +78,6 @@ class SuiteConfig:
     sumo_episodes: int = 20
     sumo_policies: tuple[str, ...] = ("let", "reliable", "hop", "marvel")
     sumo_demand_scale: float | None = None
-    extra: dict = field(default_factory=dict)
 
     @classmethod
     def quick(cls, **changes) -> "SuiteConfig":

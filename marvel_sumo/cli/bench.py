@@ -1,6 +1,6 @@
 """`marvel-sumo bench`: engine speed figures (the default), the paper-scale suite and its report.
 
-    marvel-sumo bench [--networks ...] [--policy P] [--episodes N] [--json]   # core speed (as before)
+    marvel-sumo bench [--networks ...] [--policy P] [--episodes N] [--json]  # core speed, as before
     marvel-sumo bench suite -o DIR [--networks ...] [--cases N] [--episodes N] [--workers N]
                             [--quick] [--policies ...] [--sumo] [--report DIR]
     marvel-sumo bench report DIR [--report DIR]      # rewrite the report from the cells on disk
@@ -48,7 +48,8 @@ def _register_suite(family) -> None:
     p.add_argument("--scouts", type=int, default=d.scouts,
                    help=f"scout missions per network (default {d.scouts})")
     p.add_argument("--mirrors", type=int, default=d.mirrors,
-                   help=f"mirror missions (scouting does not pay) per network (default {d.mirrors})")
+                   help=f"mirror missions (scouting does not pay) per network "
+                   f"(default {d.mirrors})")
     p.add_argument("--illustrative-episodes", type=int, default=d.illustrative_episodes)
     p.add_argument("--policies", nargs="+", default=list(ALL_POLICIES))
     p.add_argument("--tf", type=float, nargs="+", default=list(d.tfs),
