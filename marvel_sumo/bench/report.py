@@ -188,9 +188,9 @@ def _headline(verdicts: list, results: Results) -> str:
         where = f"{network} tf {tf:g}"
         if diff is None:
             missing.append(where)
-        elif diff.cases and diff.mean - _half(diff) > 0:
+        elif _verdict(diff) == "ahead":
             ahead.append(f"{where} ({diff.mean:+.3f} vs {best}, {share:.0%} of the gap)")
-        elif diff.cases and diff.mean + _half(diff) < 0:
+        elif _verdict(diff) == "behind":
             behind.append(f"{where} ({diff.mean:+.3f} vs {best})")
         elif diff.mean == 0 and _half(diff) == 0:
             tied.append(f"{where} (the same score as {best} on every episode)")
@@ -209,7 +209,30 @@ def _headline(verdicts: list, results: Results) -> str:
         reasons = sorted({results.unavailable.get((w.rsplit(' tf', 1)[0], MARVEL), "no cells")
                           for w in missing})
         lines.append(f"- Not run: {', '.join(missing)} ({'; '.join(reasons)}).")
+    for kind in (SCOUT, MIRROR):
+        for network, table in sorted(results.missions.get(kind, {}).items()):
+            scored = [(estimate(list(table[m].values())).mean, m) for m in BASELINES
+                      if m in table]
+            if MARVEL in table and scored:
+                best = max(scored)[1]
+                diff = paired(table[MARVEL], table[best])
+                lines.append(f"- {kind.capitalize()} missions, {network}: MARVEL − {best} "
+                             f"{_fmt(diff, True)} ({_verdict(diff)}).")
+    for name, target in ILLUSTRATIVE_TARGETS.items():
+        cell = results.illustrative.get(name, {}).get(MARVEL)
+        if cell is not None:
+            lines.append(f"- {name}: MARVEL {cell.scores.mean():.4f} against the Bayes-optimal "
+                         f"{target['bayes_optimal']:.4f} "
+                         f"({cell.scores.mean() - target['bayes_optimal']:+.4f}).")
     return "\n".join(lines)
+
+
+def _verdict(diff: Estimate) -> str:
+    if diff.cases and diff.mean - _half(diff) > 0:
+        return "ahead"
+    if diff.cases and diff.mean + _half(diff) < 0:
+        return "behind"
+    return "within the interval"
 
 
 def _half(e: Estimate) -> float:
