@@ -82,8 +82,9 @@ class CellStore:
         return json.loads(self.manifest_path.read_text()).get("runs", [])
 
     def add_run(self, config: dict, keys: list[str]) -> None:
-        """Record a run: its command, commit, configuration and the keys of its cells."""
-        run = {"command": command_line(), "commit": git_commit(), "started": _now(),
+        """Record a run: its command, commit, configuration and the keys of its cells (the
+        cells this process writes carry the same commit)."""
+        run = {"command": command_line(), "commit": self.commit, "started": _now(),
                "config": config, "cells": sorted(keys)}
         write_atomic(self.manifest_path, json.dumps({"runs": [*self.runs(), run]},
                                                     indent=1).encode())

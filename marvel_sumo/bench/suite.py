@@ -26,11 +26,12 @@ MARVEL = "marvel"
 ALL_POLICIES = (*BASELINES, *EXPERTS, MARVEL, CLAIRVOYANT)
 LEARNED = ("marvel",)
 
-DEFAULT_CASES = 24      # team cases per network and tf
-DEFAULT_EPISODES = 100  # episodes per cell
-DEFAULT_SCREEN = 50     # episodes per cell of a screened policy
-#: Policies run on the first `DEFAULT_SCREEN` episodes only: on SiouxFalls they trail the
-#: leaders or (rollout, a teacher) cost the most. Their paired differences use the common
+DEFAULT_CASES = 80      # team cases per network and tf
+DEFAULT_EPISODES = 50   # episodes per cell
+DEFAULT_SCREEN = 25     # episodes per cell of a screened policy
+#: Policies run on the first `DEFAULT_SCREEN` episodes only (a share `DEFAULT_SCREEN` /
+#: `DEFAULT_EPISODES` of the illustrative ones): on SiouxFalls they trail the leaders or
+#: (rollout, a teacher) cost the most. Their paired differences use the common
 #: episodes (episode seeds are a prefix: episode k is the same in a 50- and a 200-episode cell).
 SCREENED = ("pi_tau", "fma", "dot-path", "pql", "rao", "ddp", "rollout")
 DEFAULT_SCOUTS = 12     # scout missions per network
@@ -86,10 +87,12 @@ class SuiteConfig:
                            scouts=1, mirrors=1,
                            illustrative_episodes=200, sumo_cases=1, sumo_episodes=2), **changes)
 
-    def episodes_of(self, policy: str) -> int:
-        if policy in self.screened:
-            return min(self.episodes, self.screen_episodes)
-        return self.episodes
+    def episodes_of(self, policy: str, episodes: int | None = None) -> int:
+        """Episodes of ``policy``'s cells in cases of ``episodes`` (default: the team cases)."""
+        episodes = self.episodes if episodes is None else episodes
+        if policy in self.screened and self.screen_episodes < self.episodes:
+            return max(1, episodes * self.screen_episodes // self.episodes)
+        return episodes
 
     def as_dict(self) -> dict:
         return asdict(self)
@@ -106,7 +109,7 @@ def suite_cells(config: SuiteConfig) -> list[Cell]:
                   for name in config.policies]
         cells += _ablation_cells(config, network, cases)
     if config.illustrative_episodes > 0:
-        cells += [_cell(case, name, config.illustrative_episodes)
+        cells += [_cell(case, name, config.episodes_of(name, config.illustrative_episodes))
                   for case in illustrative_cases() for name in config.policies]
     if config.sumo:
         cells += _sumo_cells(config)
