@@ -19,7 +19,7 @@ FAST = ("let", "pi_tau", "reliable", "oracle")
 
 
 def _illustrative_cells(episodes: int = 30) -> list[Cell]:
-    config = SuiteConfig(networks=(), policies=FAST, illustrative_episodes=episodes,
+    config = SuiteConfig(networks=(), policies=FAST, illustrative_episodes=episodes, screened=(),
                          ablations="/nonexistent")
     return suite_cells(config)
 
@@ -186,3 +186,12 @@ def test_report_takes_every_run_and_the_latest_cell_of_each(tmp_path):
     assert len(kept) == len(old)  # one per (case, policy): the new episodes where re-run
     episodes = sorted(c.record["definition"]["episodes"] for c in kept)
     assert episodes == [10] * (len(old) - 3) + [12] * 3
+
+
+def test_screened_policies_run_a_prefix_of_the_episodes():
+    config = SuiteConfig(networks=(), policies=("let", "rollout"), illustrative_episodes=40,
+                         episodes=50, screen_episodes=25, ablations="/nonexistent")
+    episodes = {c.policy: c.episodes for c in suite_cells(config)}
+    assert episodes == {"let": 40, "rollout": 20}
+    long, short = np.arange(40.0), np.arange(20.0)
+    assert paired({"c": long}, {"c": short}).episodes == 20  # paired on the common episodes
