@@ -86,6 +86,11 @@ def run_suite(args) -> int:
     from marvel_sumo.bench.suite import SuiteConfig, prepare_sumo, suite_cells
     if args.workers < 1 or args.episodes < 1 or args.cases < 0:
         raise MarvelError("--workers and --episodes must be at least 1, --cases at least 0")
+    from marvel_sumo.policies.base import available
+    unknown = sorted(set(args.policies) - set(available()))
+    if unknown:
+        raise MarvelError(f"unknown policies {', '.join(unknown)}; available: "
+                          f"{', '.join(sorted(available()))}")
     chosen = dict(policies=tuple(args.policies), ablations=args.ablations, sumo=args.sumo,
                   seed=args.seed, tfs=tuple(args.tf), screened=tuple(args.screened))
     if args.quick:
