@@ -22,13 +22,14 @@ class TrainConfig:
     expert: str = "rollout"           # "rollout" (team rollouts) or "paper" (one-step lookahead)
     expert_samples: int = 24          # sampled worlds per rollout-expert decision
     expert_scouts: int = 1            # scout continuations of the rollout expert
+    label_rate: float = 1.0           # share of the decisions at stake the expert labels
     expert_mix: float = 0.5           # initial chance that the expert's choice is executed
     teams: str = "random"             # "random" (fresh mission per episode) or "scenario"
     missions: str = "mixed"           # kind of the fresh missions: random|scout|mirror|mixed
     robots: int = 2                   # team size of random teams
     tf: tuple[float, ...] = (0.95, 1.0, 1.05)  # budget factors of the high-priority robot
     holdout: float = 0.2              # fraction of OD pairs kept out of training
-    embedding: str = "adaptive"       # "adaptive" (the method) or "node2vec" (ablation)
+    embedding: str = "incremental"    # "incremental"|"adaptive" (the method) or "node2vec"
     dim: int = 128                    # embedding dimension
     hidden: int = 128                 # model dimension
     heads: int = 8                    # attention heads
@@ -49,6 +50,8 @@ class TrainConfig:
                               f"{self.missions!r}")
         if self.episodes < 1 or self.batch < 1:
             raise MarvelError("episodes and batch must be at least 1")
+        if not 0 < self.label_rate <= 1:
+            raise MarvelError(f"label_rate must be in (0, 1], got {self.label_rate}")
         if self.ce_weight <= 0 and self.pg_weight <= 0:
             raise MarvelError("at least one of ce_weight and pg_weight must be positive")
 

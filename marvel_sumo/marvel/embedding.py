@@ -16,6 +16,14 @@ edge. Each fresh skip-gram run has its own arbitrary rotation, so its vectors ar
 network's *reference* embedding (the same corpus with nothing closed and no destinations, i.e.
 the neighbour pairs) by orthogonal Procrustes: the policy sees one coordinate frame per network.
 
+The *incremental* variant (``"incremental"``, what new policies are trained with) makes an update
+cheap enough for every decision on Winnipeg: the network's reference skip-gram model (neighbour
+pairs, fitted once) is copied and trained one more pass on the Dijkstra chains of the current
+state only, from at most ``starts`` start nodes per destination (a fixed, seeded sample of the
+nodes). A warm start stays in the reference model's coordinate frame, so no Procrustes step is
+needed. On a busy 2-core machine an update on Winnipeg costs tens of milliseconds instead of the
+1.6 s of a fresh fit.
+
 Determinism: ``workers=1``, a fixed ``seed`` and tokens that are the node indices as strings, with
 ``hashfxn`` = CRC-32 instead of Python's salted ``hash`` (gensim seeds each initial vector by
 hashing the token), so results do not depend on PYTHONHASHSEED.
@@ -64,11 +72,18 @@ class SkipGram:
     def epochs_for(self, tokens: int) -> int:
         return max(1, min(self.epochs, self.token_budget // max(tokens, 1)))
 
+    def model(self, sentences: list[list[str]]) -> Word2Vec:
+        """A skip-gram model trained on ``sentences``."""
+        return Word2Vec(sentences=sentences, vector_size=self.dim, window=self.window,
+                        min_count=1, sg=1, negative=self.negative, workers=1, seed=self.seed,
+                        epochs=self.epochs_for(sum(map(len, sentences))), hashfxn=stable_hash)
+
     def fit(self, sentences: list[list[str]], num_nodes: int) -> np.ndarray:
         """Vectors ``[num_nodes, dim]``, unit length (zeros for nodes absent from the corpus)."""
-        model = Word2Vec(sentences=sentences, vector_size=self.dim, window=self.window,
-                         min_count=1, sg=1, negative=self.negative, workers=1, seed=self.seed,
-                         epochs=self.epochs_for(sum(map(len, sentences))), hashfxn=stable_hash)
+        return self.vectors(self.model(sentences), num_nodes)
+
+    def vectors(self, model: Word2Vec, num_nodes: int) -> np.ndarray:
+        """A model's vectors as ``[num_nodes, dim]``, unit length (zeros for absent nodes)."""
         vectors = np.zeros((num_nodes, self.dim), dtype=np.float32)
         for token, row in model.wv.key_to_index.items():
             vectors[int(token)] = model.wv.vectors[row]
@@ -89,13 +104,14 @@ def neighbour_pairs(scenario: Scenario, blocked: np.ndarray | None) -> list[list
     return pairs
 
 
-def dijkstra_chains(scenario: Scenario, destination: int, blocked: np.ndarray | None
-                    ) -> list[list[str]]:
-    """The least-μ path from every node that reaches ``destination`` (zones: their first step)."""
+def dijkstra_chains(scenario: Scenario, destination: int, blocked: np.ndarray | None,
+                    starts: np.ndarray | None = None) -> list[list[str]]:
+    """The least-μ path from every node (or every node of ``starts``) that reaches
+    ``destination`` (zones: their first step)."""
     net = scenario.network
     mu, pred = scenario.reverse_graph.cost_to_go(scenario.mu, destination, blocked)
     chains = []
-    for node in range(net.num_nodes):
+    for node in (range(net.num_nodes) if starts is None else starts.tolist()):
         start = node
         if node == destination:
             continue
@@ -222,11 +238,75 @@ class Node2VecEmbedding:
         return walks
 
 
+@dataclass
+class IncrementalEmbedding:
+    """The adaptive embedding updated by warm starts (module docstring), cached like
+    `AdaptiveEmbedding`.
+
+    Args:
+        starts: start nodes of the Dijkstra chains per destination (a fixed seeded sample
+            when the network has more nodes).
+    """
+
+    skipgram: SkipGram = field(default_factory=SkipGram)
+    starts: int = 150
+    capacity: int = 256
+    _network: RoadNetwork | None = field(default=None, init=False, repr=False)
+    _model: Word2Vec | None = field(default=None, init=False, repr=False)
+    _cache: LRU | None = field(default=None, init=False, repr=False)
+
+    @property
+    def misses(self) -> int:
+        return self._cache.misses if self._cache is not None else 0
+
+    @property
+    def dim(self) -> int:
+        return self.skipgram.dim
+
+    def vectors(self, scenario: Scenario, knowledge: Knowledge) -> np.ndarray:
+        """``[N, dim]`` for the current knowledge and the team's destinations."""
+        if self._network is not scenario.network:
+            self._network = scenario.network
+            self._cache = LRU(self.capacity)
+            self._model = self.skipgram.model(neighbour_pairs(scenario, None))
+        destinations = tuple(sorted({r.destination for r in scenario.robots}))
+        return self._cache.get((knowledge.closed_key, destinations),
+                               lambda: self._update(scenario, knowledge, destinations))
+
+    def _starts(self, num_nodes: int, destination: int) -> np.ndarray | None:
+        if num_nodes <= self.starts:
+            return None
+        rng = np.random.default_rng([self.skipgram.seed, destination, 0xE3B])
+        return np.sort(rng.choice(num_nodes, self.starts, replace=False))
+
+    def _update(self, scenario: Scenario, knowledge: Knowledge, destinations: tuple[int, ...]
+                ) -> np.ndarray:
+        blocked = knowledge.state == CLOSED if knowledge.closed_key else None
+        n = scenario.network.num_nodes
+        corpus = []
+        for destination in destinations:
+            corpus.extend(dijkstra_chains(scenario, destination, blocked,
+                                          self._starts(n, destination)))
+        model = self._model
+        # Train the reference model in place and put it back afterwards: cheaper than a copy.
+        saved = (model.wv.vectors.copy(), model.syn1neg.copy(), model.random.get_state())
+        try:
+            if corpus:
+                model.train(corpus, total_examples=len(corpus), epochs=1)
+            return self.skipgram.vectors(model, n)
+        finally:
+            model.wv.vectors[...], model.syn1neg[...] = saved[0], saved[1]
+            model.random.set_state(saved[2])
+
+
 def make_embedding(kind: str, dim: int = 128, seed: int = 0):
-    """``"adaptive"`` (the method) or ``"node2vec"`` (the ablation)."""
+    """``"incremental"`` or ``"adaptive"`` (the method; warm-started or refitted updates) or
+    ``"node2vec"`` (the ablation)."""
     skipgram = SkipGram(dim=dim, seed=seed)
+    if kind == "incremental":
+        return IncrementalEmbedding(skipgram=skipgram)
     if kind == "adaptive":
         return AdaptiveEmbedding(skipgram=skipgram)
     if kind == "node2vec":
         return Node2VecEmbedding(skipgram=skipgram)
-    raise MarvelError(f"embedding must be 'adaptive' or 'node2vec', got {kind!r}")
+    raise MarvelError(f"embedding must be 'incremental', 'adaptive' or 'node2vec', got {kind!r}")

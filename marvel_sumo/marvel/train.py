@@ -44,7 +44,7 @@ from torch.nn import functional as F
 
 import marvel_sumo
 from marvel_sumo.engine.graph import GraphEngine
-from marvel_sumo.engine.observation import Observation
+from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
 from marvel_sumo.evaluate import Scoreboard, episode_seeds
 from marvel_sumo.marvel.config import TrainConfig
 from marvel_sumo.marvel.checkpoint import build_model, load_checkpoint, save_checkpoint
@@ -56,7 +56,8 @@ from marvel_sumo.marvel.rollout import TeamRollout
 from marvel_sumo.scenario.missions import mission
 from marvel_sumo.scenario.split import HELD_OUT, TRAIN
 from marvel_sumo.policies.base import PolicySpec
-from marvel_sumo.policies.expert import Expert, reveal_entropy, team_surrogate
+from marvel_sumo.policies.expert import (Expert, choice_values, reveal_entropy, robot_state,
+                                         team_surrogate)
 from marvel_sumo.scenario.model import Scenario
 
 log = logging.getLogger(__name__)
@@ -68,7 +69,7 @@ _TRAIN_STREAM = 0x7EA1
 class _Step:
     log_prob: torch.Tensor  # log π over the choices
     action: int
-    target: int
+    target: int | None  # the expert's label (None: not asked, see `label_rate`)
     on_policy: bool
     potential: float
     reveal: float
@@ -82,6 +83,7 @@ class _Learner:
     builder: FeatureBuilder
     expert: object
     mix: float = 0.0
+    label_rate: float = 1.0
     label: bool = True  # ask the expert (False: no cross-entropy and no expert actions)
     name: str = "marvel-train"
     steps: list[_Step] = field(default_factory=list)
@@ -99,8 +101,8 @@ class _Learner:
         if len(choices) == 1:
             return int(choices[0])
         log_prob = F.log_softmax(self.model(self.builder.build(obs)), dim=0)
-        target = int(np.flatnonzero(choices == self.expert.decide(obs))[0]) if self.label else 0
-        if self.label and self.rng.random() < self.mix:
+        target = self._label(obs) if self.label else 0
+        if self.label and target is not None and self.rng.random() < self.mix:
             action, on_policy = target, False
         else:
             action = int(torch.multinomial(log_prob.detach().exp(), 1, generator=self.generator))
@@ -114,12 +116,39 @@ class _Learner:
         return int(choices[action])
 
 
+    def _label(self, obs: Observation) -> int | None:
+        """The expert's choice (index into ``obs.choices``), asked only when information is at
+        stake: an unknown edge on the deciding robot's route from some choice or on a
+        teammate's route. Otherwise every route ahead is fixed and the expert's answer is the
+        choice with the best Gaussian on-time chance, computed directly (what the rollout
+        expert scores such a robot by). On large networks only a share ``label_rate`` of the
+        decisions at stake is labelled (sparse DAgger), the rest learn from the policy
+        gradient alone."""
+        tables = self.builder.tables
+        k = obs.knowledge
+        s = obs.scenario
+        heads = s.network.head[obs.choices]
+        at_stake = bool((tables.get(obs.destination, k).log_p[heads] < 0).any())
+        for j, robot in enumerate(s.robots):
+            if at_stake:
+                break
+            if j != obs.robot and obs.team.status[j] not in (ARRIVED, FAILED):
+                node, _ = robot_state(obs, j)
+                at_stake = bool(tables.get(robot.destination, k).log_p[node] < 0)
+        if not at_stake:
+            return int(np.argmax(choice_values(obs, tables, "normal")))
+        if self.rng.random() >= self.label_rate:
+            return None
+        return int(np.flatnonzero(obs.choices == self.expert.decide(obs))[0])
+
+
 def _losses(steps: list[_Step], score: float, config: TrainConfig
             ) -> tuple[torch.Tensor | None, torch.Tensor | None]:
     """Sums of L_CE and L_PG over one episode's steps (eq. 15–20)."""
     if not steps:
         return None, None
-    ce = sum(-s.log_prob[s.target] for s in steps)
+    labelled = [-s.log_prob[s.target] for s in steps if s.target is not None]
+    ce = sum(labelled) if labelled else None
     pg_terms = [-(score - s.potential - config.entropy_weight * s.reveal) * s.log_prob[s.action]
                 for s in steps if s.on_policy]
     return ce, (sum(pg_terms) if pg_terms else None)
@@ -143,8 +172,11 @@ def episode_team(config: TrainConfig, scenarios: Sequence[Scenario], episode: in
 
 def model_card(config: TrainConfig, scenarios: Sequence[Scenario], node_dim: int,
                command: str, metrics: dict, episodes_done: int, wall_s: float,
-               resumed_with: Sequence[str] = ()) -> dict:
-    """The JSON model card; ``command`` started the run, ``resumed_with`` continued it."""
+               resumed_with: Sequence[str] = (), cpu_s: float = 0.0) -> dict:
+    """The JSON model card; ``command`` started the run, ``resumed_with`` continued it.
+
+    ``train_wall_s`` is wall time, ``train_cpu_s`` the process's CPU time (on a shared machine
+    the honest measure of the work; both summed over resumed runs)."""
     return {
         "format": "marvel_sumo.model_card/1",
         "package_version": marvel_sumo.__version__,
@@ -162,6 +194,7 @@ def model_card(config: TrainConfig, scenarios: Sequence[Scenario], node_dim: int
         "seeds": {"training": config.seed, "evaluation": config.seed + 1},
         "episodes_done": episodes_done,
         "train_wall_s": round(wall_s, 1),
+        "train_cpu_s": round(cpu_s, 1),
         "metrics": metrics,
     }
 
@@ -218,7 +251,7 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
     config.check()
     limit_threads(config.threads)
     output = Path(output)
-    started_episode, wall_before, history = 0, 0.0, {}
+    started_episode, wall_before, cpu_before, history = 0, 0.0, 0.0, {}
     resume_command, resumed = command, []
     torch.manual_seed(config.seed)
     embedding = make_embedding(config.embedding, config.dim, config.seed)
@@ -234,16 +267,18 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
         optimizer.load_state_dict(payload["training"]["optimizer"])
         started_episode = int(payload["training"]["episode"])
         wall_before = float(payload["card"].get("train_wall_s", 0.0))
+        cpu_before = float(payload["card"].get("train_cpu_s", 0.0))
         history = payload["card"].get("metrics", {})
         previous = payload["card"]
         command = previous.get("command", "")
         resumed = [*previous.get("resumed_with", []), resume_command]
         log.info("resuming %s at episode %d", output, started_episode)
-    learner = _Learner(model=model, builder=builder, expert=make_expert(config))
+    learner = _Learner(model=model, builder=builder, expert=make_expert(config),
+                       label_rate=config.label_rate)
     engine = GraphEngine()
     recent = deque(maxlen=100)
     loss_ema = None
-    clock = time.perf_counter()
+    clock, cpu_clock = time.perf_counter(), time.process_time()
     bar = range(started_episode, config.episodes)
     if progress:
         from tqdm import tqdm
@@ -255,7 +290,8 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
 
     def checkpoint(episode: int, metrics: dict) -> dict:
         card = model_card(config, scenarios, builder.node_dim, command, metrics, episode,
-                          wall_before + time.perf_counter() - clock, resumed)
+                          wall_before + time.perf_counter() - clock, resumed,
+                          cpu_before + time.process_time() - cpu_clock)
         save_checkpoint(output, model, card, {"episode": episode,
                                               "optimizer": optimizer.state_dict()})
         return card
