@@ -76,3 +76,34 @@ def test_shipped_illustrative_policy_reproduces_the_team_behaviour(request, scen
                      for seed in episode_seeds(0, 200))
     share = through_13 / 200
     assert share >= 0.9 if detour else share <= 0.1
+
+
+def _detour_share(policy, jobs, episodes=40):
+    engine = GraphEngine()
+    hits = [tail in engine.run_episode(s, policy, seed).robots[1].path
+            for s, tail in jobs for seed in episode_seeds(5, episodes)]
+    return sum(hits) / len(hits)
+
+
+@pytest.mark.slow
+def test_short_training_on_scout_missions_raises_the_detour_share(tmp_path, networks_dir):
+    """The mechanism the shipped policies rely on: trained on scout missions (with the rollout
+    expert's labels), the scout learns to pass the tail of the edge it can reveal."""
+    from marvel_sumo.network import open_network
+    from marvel_sumo.scenario import Scenario
+    from marvel_sumo.scenario.missions import mission_and_situation
+    from marvel_sumo.scenario.split import TRAIN
+
+    base = Scenario(name="SiouxFalls", network=open_network(str(networks_dir / "SiouxFalls")),
+                    robots=())
+    jobs = []
+    for seed in range(4):
+        scenario, situation = mission_and_situation(base, "scout", 500 + seed, split=TRAIN)
+        jobs.append((scenario, int(base.network.tail[situation.edge])))
+    config = TrainConfig(episodes=120, teams="random", missions="scout", **SMALL)
+    torch.manual_seed(config.seed)
+    card = model_card(config, [base], 16 + len(NODE_FEATURES), "", {}, 0, 0)
+    before = _detour_share(MarvelPolicy.from_model(build_model(card).eval(), card), jobs)
+    train([base], config, tmp_path / "scout.pt", progress=False)
+    after = _detour_share(MarvelPolicy(checkpoint=str(tmp_path / "scout.pt")), jobs)
+    assert after >= before + 0.15, (before, after)

@@ -36,6 +36,7 @@ class TrainConfig:
     layers: int = 2                   # message-passing layers
     attention: bool = True            # GAT (True) or GCN layers (ablation)
     seed: int = 0                     # seeds teams, worlds, sampling and initial weights
+    init: str = ""                    # start from this checkpoint's weights (transfer)
     checkpoint_every: int = 200       # episodes between checkpoints
     threads: int = 1                  # torch CPU threads
     eval_episodes: int = 1000         # episodes of the closing evaluation (0 = none)

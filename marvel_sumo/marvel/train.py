@@ -261,6 +261,8 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
                                    "attention": config.attention,
                                    "choice_features": list(CHOICE_FEATURES)}})
     optimizer = torch.optim.Adam(model.parameters(), lr=config.lr)
+    if config.init and not resume:
+        model.load_state_dict(_init_weights(config.init, model))
     if resume:
         payload = load_checkpoint(output)
         model.load_state_dict(payload["state_dict"])
@@ -344,6 +346,21 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
     card = checkpoint(config.episodes, metrics)
     log.info("trained %s: %d episodes in %.0f s", output, config.episodes, wall)
     return card
+
+
+def _init_weights(path: str, model: torch.nn.Module) -> dict:
+    """The weights of checkpoint ``path`` to start from (``--init``: transfer from a policy
+    trained on another network; the features are scale-free, so the architecture is the same
+    on every network)."""
+    from marvel_sumo.errors import MarvelError
+
+    payload = load_checkpoint(path)
+    mine = model.state_dict()
+    theirs = payload["state_dict"]
+    if set(theirs) != set(mine) or any(theirs[k].shape != mine[k].shape for k in mine):
+        raise MarvelError(f"--init {path}: its architecture differs from this run's "
+                          "(node dim, hidden size, heads, layers or features)")
+    return theirs
 
 
 def config_from(card: dict, overrides: dict) -> TrainConfig:
