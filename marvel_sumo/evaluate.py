@@ -16,6 +16,7 @@ from typing import Iterable, Iterator
 
 from scipy.special import ndtri
 
+from marvel_sumo.backends import Backend, episodes_on
 from marvel_sumo.engine.clairvoyant import clairvoyant_episode
 from marvel_sumo.engine.graph import GraphEngine
 from marvel_sumo.engine.result import EpisodeResult
@@ -24,6 +25,7 @@ from marvel_sumo.scenario.model import Scenario
 
 TOP_PATHS = 5
 _PATH_SLOTS = 2000  # distinct paths kept per robot; beyond, the rarest are dropped (approximate)
+_CHUNKS_PER_WORKER, _MAX_CHUNK = 8, 1000  # episodes per unit of work on a backend
 
 
 def episode_seeds(seed: int, episodes: int, start: int = 0) -> range | Iterator[int]:
@@ -124,16 +126,22 @@ class Scoreboard:
                 "robots": robots, "wall_s": round(wall_s, 3)}
 
 
-def run_episodes(scenario: Scenario, spec: PolicySpec, seeds: Iterable[int], engine=None
-                 ) -> Iterator[EpisodeResult]:
+def run_episodes(scenario: Scenario, spec: PolicySpec, seeds: Iterable[int], engine=None,
+                 backend: Backend | None = None, chunk: int = 1) -> Iterator[EpisodeResult]:
     """Episode results of ``spec`` on ``scenario``, one per seed, in seed order.
 
     ``oracle`` is the clairvoyant bound computed from the same world draws; anything else is
     built once, here (so a bad policy name or option fails before any episode runs), and run by
-    ``engine`` (the graph engine by default). Engines that run episodes in worker processes
+    ``engine`` (the graph engine by default). With a ``backend``, chunks of ``chunk`` seeds are
+    its units of work (an engine that must be readied for worker processes provides
+    ``prepared(scenario)``); without one, engines that run episodes in worker processes
     provide ``episodes(scenario, spec, seeds)`` themselves.
     """
     engine = engine or GraphEngine()
+    if backend is not None:
+        if hasattr(engine, "prepared"):
+            engine = engine.prepared(scenario)
+        return episodes_on(backend, engine, scenario, spec, seeds, chunk)
     if spec.name == CLAIRVOYANT:
         return (clairvoyant_episode(scenario, seed) for seed in seeds)
     if hasattr(engine, "episodes"):
@@ -144,12 +152,20 @@ def run_episodes(scenario: Scenario, spec: PolicySpec, seeds: Iterable[int], eng
 
 
 def evaluate(scenario: Scenario, spec: PolicySpec, episodes: int = 10_000, seed: int = 0,
-             engine=None, progress: bool = False) -> dict:
-    """Evaluate a policy over ``episodes`` common-random-number episodes; returns the JSON summary."""
+             engine=None, progress: bool = False, backend: Backend | None = None) -> dict:
+    """Evaluate a policy over ``episodes`` common-random-number episodes; returns the JSON summary.
+
+    ``backend`` (see `marvel_sumo.backends`) spreads the episodes over worker processes or a Ray
+    cluster in chunks of at most ``episodes / (8 · workers)``; the summary is the same whichever
+    backend ran them (only ``wall_s`` differs).
+    """
     engine = engine or GraphEngine()
     board = Scoreboard(scenario)
     started = time.perf_counter()
-    results = run_episodes(scenario, spec, episode_seeds(seed, episodes), engine)
+    chunk = 1
+    if backend is not None:
+        chunk = max(1, min(_MAX_CHUNK, episodes // (_CHUNKS_PER_WORKER * backend.workers)))
+    results = run_episodes(scenario, spec, episode_seeds(seed, episodes), engine, backend, chunk)
     if progress:
         from tqdm import tqdm
         results = tqdm(results, total=episodes, desc=f"{spec.name} on {scenario.name}",

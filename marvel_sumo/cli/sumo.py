@@ -1,7 +1,8 @@
 """`marvel-sumo convert | simulate | calibrate`: TNTP networks in SUMO (DESIGN §3).
 
 ``convert NETWORK -o DIR [--demand-scale F] [--seed S]`` writes a SUMO bundle;
-``simulate SCENARIO [--policy NAME] [--episodes N] [--seed S] [--workers W] [--json] [--keep DIR]``
+``simulate SCENARIO [--policy NAME] [--episodes N] [--seed S] [--workers W] [--json] [--keep DIR]
+[--backend process|ray] [--ray-address ADDR]``
 evaluates a policy in SUMO, with the same output as ``evaluate`` (``"engine": "sumo"``);
 ``calibrate BUNDLE [--seeds N] [-o FILE]`` measures each link's travel time in SUMO.
 """
@@ -11,6 +12,7 @@ from __future__ import annotations
 import time
 from pathlib import Path
 
+from marvel_sumo.cli.backend import add_backend_options, backend_from
 from marvel_sumo.cli.common import (add_policy_options, add_run_options, policy_spec, print_json,
                                     print_summary)
 from marvel_sumo.errors import MarvelError
@@ -30,7 +32,7 @@ def register(sub) -> None:
     simulate.add_argument("scenario", help="a scenario file (TOML)")
     add_policy_options(simulate, default="let")
     add_run_options(simulate, episodes=20)
-    simulate.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    add_backend_options(simulate)
     simulate.add_argument("--keep", type=Path, default=None,
                           help="keep SUMO's outputs (tripinfo, edge data) in this folder")
     simulate.add_argument("--bundle", type=Path, default=None,
@@ -78,10 +80,10 @@ def _simulate(args) -> int:
     scenario = load_scenario(args.scenario)
     engine = SumoEngine(bundle=str(args.bundle) if args.bundle else None,
                         demand_scale=args.demand_scale, background=not args.no_background,
-                        robot_speed_dev=args.speed_dev, workers=args.workers,
+                        robot_speed_dev=args.speed_dev,
                         keep=str(args.keep) if args.keep else None)
     summary = evaluate(scenario, policy_spec(args), args.episodes, args.seed, engine=engine,
-                       progress=not args.json)
+                       progress=not args.json, backend=backend_from(args))
     print_json(summary) if args.json else print_summary(summary)
     return 0
 

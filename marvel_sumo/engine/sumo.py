@@ -26,24 +26,21 @@ process; :meth:`SumoEngine.episodes` runs episodes in parallel in worker process
 from __future__ import annotations
 
 import logging
-import multiprocessing
 import weakref
-from collections import deque
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Iterable, Iterator
 
 import numpy as np
 
+from marvel_sumo.backends import episodes_on, make_backend
 from marvel_sumo.engine.graph import allowed_choices
 from marvel_sumo.engine.knowledge import Knowledge
 from marvel_sumo.engine.observation import ARRIVED, DECIDING, FAILED, MOVING, Observation, TeamView
 from marvel_sumo.engine.result import (LATE, STEP_LIMIT, STRANDED, TIME_BOUND, EpisodeResult,
                                        Reveal, RobotOutcome)
 from marvel_sumo.engine.world import sample_open
-from marvel_sumo.errors import MarvelError, PolicyError
+from marvel_sumo.errors import PolicyError
 from marvel_sumo.scenario.model import Scenario
 from marvel_sumo.sumo.bundle import Bundle
 from marvel_sumo.sumo.convert import cached_bundle, fingerprint
@@ -164,44 +161,14 @@ class SumoEngine:
         return [additional], ["--tripinfo-output", str(folder / f"tripinfo.{tag}.xml")]
 
     # -- many episodes ---------------------------------------------------------------------
+    def prepared(self, scenario: Scenario) -> "SumoEngine":
+        """This engine with its bundle resolved (converted once, here), ready for workers."""
+        return replace(self, bundle=str(self.resolve_bundle(scenario).directory), workers=1)
+
     def episodes(self, scenario: Scenario, spec, seeds: Iterable[int]) -> Iterator[EpisodeResult]:
         """Results for ``seeds`` in order; ``workers > 1`` runs them in worker processes."""
-        if self.workers <= 1:
-            policy = spec.build()
-            for seed in seeds:
-                yield self.run_episode(scenario, policy, seed)
-            return
-        bundle = self.resolve_bundle(scenario)  # convert once, here, not in every worker
-        engine = replace(self, bundle=str(bundle.directory), workers=1)
-        context = multiprocessing.get_context("forkserver")
-        pool = ProcessPoolExecutor(self.workers, mp_context=context, initializer=_start_worker,
-                                   initargs=(engine, scenario, spec))
-        pending: deque = deque()
-        try:
-            for seed in seeds:
-                pending.append(pool.submit(_worker_episode, seed))
-                if len(pending) >= 4 * self.workers:
-                    yield pending.popleft().result()
-            while pending:
-                yield pending.popleft().result()
-        except BrokenProcessPool as exc:
-            raise MarvelError(f"a SUMO worker process died ({exc}); run with --workers 1 to "
-                              "see why") from None
-        finally:
-            pool.shutdown(wait=True, cancel_futures=True)
-
-
-_WORKER: tuple | None = None
-
-
-def _start_worker(engine: SumoEngine, scenario: Scenario, spec) -> None:
-    global _WORKER
-    _WORKER = (engine, scenario, spec.build())
-
-
-def _worker_episode(seed: int) -> EpisodeResult:
-    engine, scenario, policy = _WORKER
-    return engine.run_episode(scenario, policy, seed)
+        return episodes_on(make_backend("process", self.workers), self.prepared(scenario),
+                           scenario, spec, seeds)
 
 
 class _Episode:
