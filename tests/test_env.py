@@ -3,6 +3,10 @@
 
 from __future__ import annotations
 
+import subprocess
+import sys
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -106,3 +110,10 @@ def test_observations_follow_the_documented_layout(b_first):
     mask = infos[agent]["action_mask"].astype(bool)
     assert set(observations[agent]["out_edges"][mask]) == set(decision.choices.tolist())
     env.close()
+
+
+def test_the_training_example_runs():
+    script = Path(__file__).resolve().parents[1] / "tools" / "train_env_example.py"
+    done = subprocess.run([sys.executable, str(script), "--episodes", "500",
+                           "--eval-episodes", "100"], capture_output=True, text=True, check=True)
+    assert "greedy REINFORCE team SOTA" in done.stdout

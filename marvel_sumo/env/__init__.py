@@ -6,7 +6,7 @@
 
 See `marvel_sumo.env.parallel_env` for who acts, actions, rewards and seeds, and
 `marvel_sumo.env.observations` for the observation layout. Needs the ``env`` extra
-(``pip install -e ".[env]"``: pettingzoo, gymnasium).
+(``pip install -e ".[env]"``: pettingzoo, gymnasium, greenlet).
 """
 
 from marvel_sumo.env.parallel_env import ENGINES, MarvelParallelEnv, parallel_env
