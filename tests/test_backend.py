@@ -4,6 +4,8 @@ Whichever backend runs them, the same seeds give the same numbers."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from operator import mul
 
 import pytest
@@ -60,3 +62,10 @@ def test_evaluate_command_takes_workers(capsys):
                      *extra]) == 0
         outputs.append(without_wall(json.loads(capsys.readouterr().out)))
     assert outputs[0] == outputs[1]
+
+
+def test_ray_is_imported_only_when_asked():
+    code = ("import sys; from marvel_sumo.cli import main; "
+            f"main(['evaluate', {str(SHIPPED / 'illustrative_a_first.toml')!r}, '--policy', "
+            "'let', '--episodes', '20', '--json']); assert 'ray' not in sys.modules")
+    subprocess.run([sys.executable, "-c", code], check=True, capture_output=True)
