@@ -162,8 +162,8 @@ def evaluate(scenario: Scenario, spec: PolicySpec, episodes: int = 10_000, seed:
     engine = engine or GraphEngine()
     board = Scoreboard(scenario)
     started = time.perf_counter()
-    chunk = 1
-    if backend is not None:
+    chunk = 1  # in one process, episode by episode (a smooth progress bar)
+    if backend is not None and backend.workers > 1:
         chunk = max(1, min(_MAX_CHUNK, episodes // (_CHUNKS_PER_WORKER * backend.workers)))
     results = run_episodes(scenario, spec, episode_seeds(seed, episodes), engine, backend, chunk)
     if progress:

@@ -18,8 +18,9 @@ from marvel_sumo.engine import GraphEngine  # noqa: E402
 from marvel_sumo.env import MarvelParallelEnv  # noqa: E402
 from marvel_sumo.evaluate import episode_seeds, run_episodes  # noqa: E402
 from marvel_sumo.policies import PolicySpec  # noqa: E402
+from marvel_sumo.scenario.model import CostModel, Robot, Scenario, UncertainSpec  # noqa: E402
 
-from helpers import random_scenario  # noqa: E402
+from helpers import network_from_edges, random_scenario  # noqa: E402
 
 
 def play(env: MarvelParallelEnv, policy, seed: int | None = None):
@@ -117,3 +118,19 @@ def test_the_training_example_runs():
     done = subprocess.run([sys.executable, str(script), "--episodes", "500",
                            "--eval-episodes", "100"], capture_output=True, text=True, check=True)
     assert "greedy REINFORCE team SOTA" in done.stdout
+
+
+def test_a_robot_stranded_at_its_origin_never_acts_and_terminates():
+    network = network_from_edges([(1, 2, 1.0), (2, 1, 1.0)])
+    base = Scenario(name="stranded", network=network, robots=(),
+                    cost=CostModel(mean="free_flow", cv=(0.0, 0.0)),
+                    uncertain=UncertainSpec(edges={0: 1e-9}), seed=0)
+    scenario = base.with_robots((Robot(id="solo", origin=0, destination=1, budget=2.0,
+                                       weight=1.0),))
+    env = MarvelParallelEnv(scenario)
+    observations, infos = env.reset(seed=0)
+    assert env.decision is None and not infos["solo"]["acting"]
+    assert env.observation_space("solo").contains(observations["solo"])
+    _, rewards, terminations, _, infos = env.step({})
+    assert terminations == {"solo": True} and rewards == {"solo": 0.0}
+    assert infos["solo"]["failure"] == "stranded" and env.agents == []

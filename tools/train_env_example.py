@@ -12,7 +12,7 @@ Training plays episodes 0, 1, 2, ... of ``evaluate --seed 0``; the greedy policy
 episodes of ``--seed 1`` and compared with LET on exactly the same episodes (common random
 numbers). Run:
 
-    python tools/train_env_example.py [--episodes 3000] [--scenario scenarios/illustrative_b_first.toml]
+    python tools/train_env_example.py [--episodes 3000] [--scenario FILE] [--lr 0.5]
 """
 
 from __future__ import annotations

@@ -16,7 +16,6 @@ from typing import Callable, Iterable, Iterator
 from marvel_sumo.backends.base import ordered
 from marvel_sumo.errors import MarvelError
 
-log = logging.getLogger(__name__)
 
 
 def _call(fn: Callable, context, item):

@@ -235,5 +235,5 @@ class MarvelParallelEnv(ParallelEnv):
 
 
 def parallel_env(scenario, **kwargs) -> MarvelParallelEnv:
-    """PettingZoo's factory convention: ``marvel_sumo.env.parallel_env("sf.toml", engine="sumo")``."""
+    """PettingZoo's factory convention: ``parallel_env("sf.toml", engine="sumo")``."""
     return MarvelParallelEnv(scenario, **kwargs)
