@@ -17,7 +17,6 @@ from marvel_sumo.backends.base import ordered
 from marvel_sumo.errors import MarvelError
 
 
-
 def _call(fn: Callable, context, item):
     return fn(context, item)
 

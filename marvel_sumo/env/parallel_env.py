@@ -121,7 +121,10 @@ class MarvelParallelEnv(ParallelEnv):
 
     # -- episodes ----------------------------------------------------------------------------
     def reset(self, seed: int | None = None, options: dict | None = None):
-        """Starts episode ``seed`` (or the next one); returns ``(observations, infos)``."""
+        """Starts episode ``seed`` (or the next one); returns ``(observations, infos)``.
+
+        ``options`` is accepted for the PettingZoo signature and unused.
+        """
         self.close()
         k = self._episode + 1 if seed is None else int(seed)
         if not 0 <= k < _EPISODES:
