@@ -16,11 +16,10 @@ from typing import Iterable, Iterator
 
 from scipy.special import ndtri
 
-from marvel_sumo.backends import Backend, episodes_on
-from marvel_sumo.engine.clairvoyant import clairvoyant_episode
+from marvel_sumo.backends import Backend, InProcess, episodes_on
 from marvel_sumo.engine.graph import GraphEngine
 from marvel_sumo.engine.result import EpisodeResult
-from marvel_sumo.policies.base import CLAIRVOYANT, PolicySpec
+from marvel_sumo.policies.base import PolicySpec
 from marvel_sumo.scenario.model import Scenario
 
 TOP_PATHS = 5
@@ -131,24 +130,18 @@ def run_episodes(scenario: Scenario, spec: PolicySpec, seeds: Iterable[int], eng
     """Episode results of ``spec`` on ``scenario``, one per seed, in seed order.
 
     ``oracle`` is the clairvoyant bound computed from the same world draws; anything else is
-    built once, here (so a bad policy name or option fails before any episode runs), and run by
-    ``engine`` (the graph engine by default). With a ``backend``, chunks of ``chunk`` seeds are
-    its units of work (an engine that must be readied for worker processes provides
-    ``prepared(scenario)``); without one, engines that run episodes in worker processes
-    provide ``episodes(scenario, spec, seeds)`` themselves.
+    validated here (so a bad policy name or option fails before any episode runs), built once
+    per process and run by ``engine`` (the graph engine by default) on ``backend`` (this
+    process by default) in units of ``chunk`` seeds. An engine readied for worker processes
+    provides ``prepared(scenario)``; one that schedules its own workers (``SumoEngine(workers=W)``)
+    provides ``episodes(scenario, spec, seeds)``, used when no backend is given.
     """
     engine = engine or GraphEngine()
-    if backend is not None:
-        if hasattr(engine, "prepared"):
-            engine = engine.prepared(scenario)
-        return episodes_on(backend, engine, scenario, spec, seeds, chunk)
-    if spec.name == CLAIRVOYANT:
-        return (clairvoyant_episode(scenario, seed) for seed in seeds)
-    if hasattr(engine, "episodes"):
-        spec.validate()
+    if backend is None and hasattr(engine, "episodes"):
         return engine.episodes(scenario, spec, seeds)
-    policy = spec.build()
-    return (engine.run_episode(scenario, policy, seed) for seed in seeds)
+    if hasattr(engine, "prepared"):
+        engine = engine.prepared(scenario)
+    return episodes_on(backend or InProcess(), engine, scenario, spec, seeds, chunk)
 
 
 def evaluate(scenario: Scenario, spec: PolicySpec, episodes: int = 10_000, seed: int = 0,
