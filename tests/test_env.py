@@ -10,7 +10,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-pytest.importorskip("pettingzoo", reason="the env extra is not installed: pip install -e '.[env]'")
+for _module in ("pettingzoo", "greenlet"):
+    pytest.importorskip(_module, reason="the env extra is not installed: pip install -e '.[env]'")
 
 from pettingzoo.test import parallel_api_test  # noqa: E402
 

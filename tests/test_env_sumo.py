@@ -4,7 +4,8 @@ from __future__ import annotations
 
 import pytest
 
-pytest.importorskip("pettingzoo", reason="the env extra is not installed: pip install -e '.[env]'")
+for _module in ("pettingzoo", "greenlet"):
+    pytest.importorskip(_module, reason="the env extra is not installed: pip install -e '.[env]'")
 
 from pettingzoo.test import parallel_api_test  # noqa: E402
 
@@ -23,8 +24,9 @@ def illustrative(tmp_path_factory):
     return bundle_for("illustrative", tmp_path_factory.getbasetemp())
 
 
-def test_parallel_api_sumo(b_first, illustrative):
-    env = MarvelParallelEnv(b_first, engine="sumo",
+@pytest.mark.parametrize("reward", ["on_time", "surrogate"])
+def test_parallel_api_sumo(b_first, illustrative, reward):
+    env = MarvelParallelEnv(b_first, engine="sumo", reward=reward,
                             engine_options={"bundle": str(illustrative.directory)})
     parallel_api_test(env, num_cycles=300)
     env.close()
