@@ -50,7 +50,8 @@ class RayCluster:
         ray = ray_module()
         if not ray.is_initialized():
             try:
-                ray.init(address=self.address,
+                # "local": a new instance even where `ray start` left one (join it with "auto")
+                ray.init(address=self.address or "local",
                          num_cpus=None if self.address else self.num_cpus,
                          include_dashboard=False, logging_level=logging.WARNING,
                          log_to_driver=False)
