@@ -16,14 +16,15 @@ from typing import Iterable, Iterator
 
 from scipy.special import ndtri
 
-from marvel_sumo.engine.clairvoyant import clairvoyant_episode
+from marvel_sumo.backends import Backend, InProcess, episodes_on
 from marvel_sumo.engine.graph import GraphEngine
 from marvel_sumo.engine.result import EpisodeResult
-from marvel_sumo.policies.base import CLAIRVOYANT, PolicySpec
+from marvel_sumo.policies.base import PolicySpec
 from marvel_sumo.scenario.model import Scenario
 
 TOP_PATHS = 5
 _PATH_SLOTS = 2000  # distinct paths kept per robot; beyond, the rarest are dropped (approximate)
+_CHUNKS_PER_WORKER, _MAX_CHUNK = 8, 1000  # episodes per unit of work on a backend
 
 
 def episode_seeds(seed: int, episodes: int, start: int = 0) -> range | Iterator[int]:
@@ -124,32 +125,40 @@ class Scoreboard:
                 "robots": robots, "wall_s": round(wall_s, 3)}
 
 
-def run_episodes(scenario: Scenario, spec: PolicySpec, seeds: Iterable[int], engine=None
-                 ) -> Iterator[EpisodeResult]:
+def run_episodes(scenario: Scenario, spec: PolicySpec, seeds: Iterable[int], engine=None,
+                 backend: Backend | None = None, chunk: int = 1) -> Iterator[EpisodeResult]:
     """Episode results of ``spec`` on ``scenario``, one per seed, in seed order.
 
     ``oracle`` is the clairvoyant bound computed from the same world draws; anything else is
-    built once, here (so a bad policy name or option fails before any episode runs), and run by
-    ``engine`` (the graph engine by default). Engines that run episodes in worker processes
-    provide ``episodes(scenario, spec, seeds)`` themselves.
+    validated here (so a bad policy name or option fails before any episode runs), built once
+    per process and run by ``engine`` (the graph engine by default) on ``backend`` (this
+    process by default) in units of ``chunk`` seeds. An engine readied for worker processes
+    provides ``prepared(scenario)``; one that schedules its own workers (``SumoEngine(workers=W)``)
+    provides ``episodes(scenario, spec, seeds)``, used when no backend is given.
     """
     engine = engine or GraphEngine()
-    if spec.name == CLAIRVOYANT:
-        return (clairvoyant_episode(scenario, seed) for seed in seeds)
-    if hasattr(engine, "episodes"):
-        spec.validate()
+    if backend is None and hasattr(engine, "episodes"):
         return engine.episodes(scenario, spec, seeds)
-    policy = spec.build()
-    return (engine.run_episode(scenario, policy, seed) for seed in seeds)
+    if hasattr(engine, "prepared"):
+        engine = engine.prepared(scenario)
+    return episodes_on(backend or InProcess(), engine, scenario, spec, seeds, chunk)
 
 
 def evaluate(scenario: Scenario, spec: PolicySpec, episodes: int = 10_000, seed: int = 0,
-             engine=None, progress: bool = False) -> dict:
-    """Evaluate a policy over ``episodes`` common-random-number episodes; returns the JSON summary."""
+             engine=None, progress: bool = False, backend: Backend | None = None) -> dict:
+    """Evaluate a policy over ``episodes`` common-random-number episodes; returns the JSON summary.
+
+    ``backend`` (see `marvel_sumo.backends`) spreads the episodes over worker processes or a Ray
+    cluster in chunks of at most ``episodes / (8 · workers)``; the summary is the same whichever
+    backend ran them (only ``wall_s`` differs).
+    """
     engine = engine or GraphEngine()
     board = Scoreboard(scenario)
     started = time.perf_counter()
-    results = run_episodes(scenario, spec, episode_seeds(seed, episodes), engine)
+    chunk = 1  # in one process, episode by episode (a smooth progress bar)
+    if backend is not None and backend.workers > 1:
+        chunk = max(1, min(_MAX_CHUNK, episodes // (_CHUNKS_PER_WORKER * backend.workers)))
+    results = run_episodes(scenario, spec, episode_seeds(seed, episodes), engine, backend, chunk)
     if progress:
         from tqdm import tqdm
         results = tqdm(results, total=episodes, desc=f"{spec.name} on {scenario.name}",
