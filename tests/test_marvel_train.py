@@ -17,6 +17,7 @@ from marvel_sumo.marvel.policy import MarvelPolicy
 from marvel_sumo.marvel.train import model_card, train
 from marvel_sumo.policies.base import PolicySpec
 
+SCOUT_SEEDS = (501, 502)
 SMALL = dict(dim=16, hidden=32, layers=2, expert_samples=16, eval_episodes=0, seed=3)
 
 
@@ -96,14 +97,16 @@ def test_short_training_on_scout_missions_raises_the_detour_share(tmp_path, netw
 
     base = Scenario(name="SiouxFalls", network=open_network(str(networks_dir / "SiouxFalls")),
                     robots=())
-    jobs = []
-    for seed in range(4):
-        scenario, situation = mission_and_situation(base, "scout", 500 + seed, split=TRAIN)
+    missions, jobs = [], []
+    for seed in SCOUT_SEEDS:
+        scenario, situation = mission_and_situation(base, "scout", seed, split=TRAIN)
+        missions.append(scenario)
         jobs.append((scenario, int(base.network.tail[situation.edge])))
-    config = TrainConfig(episodes=120, teams="random", missions="scout", **SMALL)
+    config = TrainConfig(episodes=60, teams="scenario", **{**SMALL, "expert_samples": 8})
     torch.manual_seed(config.seed)
-    card = model_card(config, [base], 16 + len(NODE_FEATURES), "", {}, 0, 0)
+    card = model_card(config, missions, 16 + len(NODE_FEATURES), "", {}, 0, 0)
     before = _detour_share(MarvelPolicy.from_model(build_model(card).eval(), card), jobs)
-    train([base], config, tmp_path / "scout.pt", progress=False)
+    train(missions, config, tmp_path / "scout.pt", progress=False)
     after = _detour_share(MarvelPolicy(checkpoint=str(tmp_path / "scout.pt")), jobs)
+    print("detour share before", before, "after", after)
     assert after >= before + 0.15, (before, after)

@@ -13,7 +13,8 @@ how often the scout passes the tail of the edge it could reveal (the detour shar
 
 Every comparison uses common random numbers (the same episode seeds for every policy) and prints
 team SOTA with its 95 % interval and the paired difference MARVEL − policy with its interval.
-Latency is per `decide` call on one core (torch and BLAS threads = 1), embedding updates
+Latency is per `decide` call (wall time, and the deciding thread's CPU time, which a busy shared
+machine does not inflate) on one core (torch and BLAS threads = 1), embedding updates
 included; decisions with a single choice are reported separately (they skip the network).
 Needs MARVEL_NETWORKS for the TNTP networks.
 """
@@ -49,14 +50,16 @@ class _Timed:
         self.policy, self.name = policy, policy.name
         self.single: list[float] = []
         self.multi: list[float] = []
+        self.cpu: list[float] = []  # CPU time of the deciding thread (robust to a busy machine)
 
     def reset(self, scenario, seed) -> None:
         self.policy.reset(scenario, seed)
 
     def decide(self, obs) -> int:
-        start = time.perf_counter()
+        start, cpu = time.perf_counter(), time.thread_time()
         edge = self.policy.decide(obs)
         (self.multi if len(obs.choices) > 1 else self.single).append(time.perf_counter() - start)
+        self.cpu.append(time.thread_time() - cpu)
         return edge
 
 
@@ -74,7 +77,11 @@ def latency(args) -> None:
     for name in args.networks:
         network = open_network(name)
         base = Scenario(name=name, network=network, robots=())
-        timed = _Timed(PolicySpec("marvel", {"checkpoint": args.checkpoint}).build())
+        checkpoint = args.checkpoint or f"policy/{name}.pt"
+        if not Path(checkpoint).is_file():
+            checkpoint = "policy/SiouxFalls.pt"
+        print(f"{name}: policy {checkpoint}")
+        timed = _Timed(PolicySpec("marvel", {"checkpoint": checkpoint}).build())
         engine = GraphEngine()
         started = time.perf_counter()
         for k in range(args.episodes):
@@ -84,6 +91,7 @@ def latency(args) -> None:
         print(f"{name}: {args.episodes} episodes in {time.perf_counter() - started:.1f} s")
         print(f"  all decisions        {_ms(everything)}")
         print(f"  >= 2 choices         {_ms(timed.multi)}")
+        print(f"  CPU time, all        {_ms(timed.cpu)}")
         print(f"  embedding refits     {timed.policy._embedding.misses} (one per new team "
               "destinations or newly closed edge set)")
 
@@ -217,7 +225,8 @@ def main() -> None:
     p = sub.add_parser("latency")
     p.add_argument("--networks", nargs="+", default=["SiouxFalls", "Winnipeg"])
     p.add_argument("--episodes", type=int, default=20)
-    p.add_argument("--checkpoint", default="policy/SiouxFalls.pt")
+    p.add_argument("--checkpoint", default="",
+                   help="default: the network's shipped policy (else SiouxFalls's)")
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=latency)
     p = sub.add_parser("illustrative")

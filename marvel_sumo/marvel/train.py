@@ -192,10 +192,36 @@ def model_card(config: TrainConfig, scenarios: Sequence[Scenario], node_dim: int
                   "edge_features": list(EDGE_FEATURES),
                   "choice_features": list(CHOICE_FEATURES)},
         "seeds": {"training": config.seed, "evaluation": config.seed + 1},
+        "schedule": training_schedule(config),
         "episodes_done": episodes_done,
         "train_wall_s": round(wall_s, 1),
         "train_cpu_s": round(cpu_s, 1),
         "metrics": metrics,
+    }
+
+
+def training_schedule(config: TrainConfig) -> dict:
+    """What the model card states about the training distribution and the imitation schedule."""
+    from marvel_sumo.scenario.missions import MIXED_SHARES
+
+    missions = ("the scenario files' own teams" if config.teams == "scenario" else
+                {"kind": config.missions, "rule": "marvel_sumo.scenario.missions",
+                 "shares": MIXED_SHARES if config.missions == "mixed" else
+                 {config.missions: 1.0},
+                 "od_split": f"training split (holdout {config.holdout}; scout missions by "
+                             "the scouted edge)"})
+    return {
+        "missions": missions,
+        "expert": (f"rollout, {config.expert_samples} worlds, {config.expert_scouts} scout "
+                   "continuations" if config.expert == "rollout" else "paper one-step"),
+        "imitation": (f"DAgger: the expert labels the learner's own states ({config.label_rate:g}"
+                      " of the decisions at stake); its action is executed with probability "
+                      f"{config.expert_mix:g} decaying linearly to 0 at episode "
+                      f"{config.episodes // 2}"),
+        "policy_gradient": f"eq. 16-20, w_PG {config.pg_weight:g}, beta {config.entropy_weight:g}",
+        "optimiser": f"Adam lr {config.lr:g} x{config.lr_decay:g} every {config.decay_every} "
+                     f"updates of {config.batch} episodes",
+        "init": config.init or "random",
     }
 
 
