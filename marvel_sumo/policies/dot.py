@@ -3,8 +3,12 @@
 ``dot``: the adaptive policy. At node i with τ left (r = ⌊τ/δ⌋ bins), take the open out-edge
 maximising Σ_k q_e[k]·J[j, r − k] (see :mod:`marvel_sumo.policies.sota_table`); the table of the
 robot's destination serves every robot heading there and is re-solved only when a revealed
-closure changes it. Ties, and hopeless states (every value 0, e.g. already late), go to the least
+state changes it. Ties, and hopeless states (every value 0, e.g. already late), go to the least
 expected time.
+
+``p_aware`` (default True): J is the expected best open out-edge of a node whose unknown
+out-edges are revealed on arrival (the p_e of the scenario; exact for one robot without
+revisits). ``--set p_aware=false`` is the paper's DOT, where unknown edges count as open.
 
 ``dot-path``: the paper's fixed-path form. At the origin, follow the policy U from (O, r) with
 each link's *mean* cost (r ← r − round(E[c_e]/δ)) to get a path, then drive it; re-plan the same
@@ -41,6 +45,7 @@ class DOT:
     delta: float = 0.01
     max_bins: int = 500
     cache_tables: int = 32
+    p_aware: bool = True
     name: str = field(default="dot", init=False)
     _tables: SotaTables | None = field(default=None, init=False, repr=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
@@ -50,9 +55,10 @@ class DOT:
         self._horizon = horizons(scenario, grid)
         old = self._tables
         if old is None or not same_costs(old.scenario, scenario) or old.costs.grid != grid or \
-                old.costs.max_bin < max(h for h, _ in self._horizon.values()):
+                old.costs.max_bin < max(h for h, _ in self._horizon.values()) or \
+                old.p_aware != self.p_aware or old.scenario.p is not scenario.p:
             costs = BinnedCosts(scenario, grid, max(h for h, _ in self._horizon.values()))
-            self._tables = SotaTables(scenario, costs, self.cache_tables)
+            self._tables = SotaTables(scenario, costs, self.cache_tables, self.p_aware)
         self._grid = grid
         self._let = same_scenario_cache(self._let, scenario, scenario.mu)
 
@@ -100,7 +106,8 @@ class DOTPath(DOT):
         closed = obs.knowledge.closed
         if not path or int(path[0]) not in obs.choices or closed[path].any():
             r = self._grid.bins(obs.remaining)
-            key = (obs.node, obs.destination, r, obs.knowledge.closed_key)
+            k = obs.knowledge
+            key = (obs.node, obs.destination, r, k.revealed_key if self.p_aware else k.closed_key)
             path = list(self._plans.get(key, lambda: self._plan(obs, r)))
         self._following[obs.robot] = path[1:]
         return int(path[0])

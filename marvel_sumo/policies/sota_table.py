@@ -5,7 +5,17 @@ optimally (the remaining-budget form of the DOT recursion: it does not depend on
 budget, so one table serves every robot heading to D):
 
     J[D, r] = 1 (r ≥ 0),  J[·, r < 0] = 0,
-    J[i, r] = max_{e = (i, j)} Σ_k q_e[k] · J[j, r − k].
+    J[i, r] = max_{e = (i, j)} Σ_k q_e[k] · J[j, r − k]            (p-blind, the paper's DOT),
+
+or, **p-aware** (the default of ``dot``), with the out-edges of j revealed on arrival at j: J is
+the expected best *open* edge. With the values v_e = Σ_k q_e[k]·J[head(e), r − k] of i's
+out-edges in decreasing order v_(1) ≥ v_(2) ≥ ... and their open probabilities p_(k)
+(known states are p ∈ {0, 1}),
+
+    J[i, r] = Σ_k v_(k) · p_(k) · Π_{l<k} (1 − p_(l)),
+
+which is exact for one robot when no node is revisited (a revisit would find its out-edges
+known; the recursion forgets that) and reduces to the max when every p is 0 or 1.
 
 Layers are filled in increasing r (DOT's decreasing order of elapsed time); a layer is one gather
 over the flat (edge, bin) entries plus a grouped max, so a table costs O(nnz·L) time and O(|V|·L)
@@ -13,8 +23,8 @@ memory. Links with zero-bin mass (costs under δ/2) couple a layer to itself; th
 iterated to its least fixed point. Edges that cannot reach D within L bins even at their cost
 floor are pruned first.
 
-The known graph: the zone rule (no path through a zone), blocked (known-closed) edges removed,
-unknown uncertain edges treated as open.
+The known graph: the zone rule (no path through a zone), blocked (known-closed) edges removed;
+unknown uncertain edges are open (p-blind) or open with p_e (p-aware).
 """
 
 from __future__ import annotations
@@ -25,7 +35,7 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-from marvel_sumo.engine.knowledge import Knowledge
+from marvel_sumo.engine.knowledge import OPEN, Knowledge
 from marvel_sumo.policies.lru import LRU
 from marvel_sumo.policies.time_grid import BinnedCosts
 from marvel_sumo.scenario.model import Scenario
@@ -41,6 +51,7 @@ class SotaTable:
     destination: int
     value: np.ndarray
     used: np.ndarray
+    kept: np.ndarray | None = None  # the edges the solve window kept (None: not recorded)
 
     @property
     def horizon(self) -> int:
@@ -61,8 +72,12 @@ class SotaTable:
 
 
 def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon: int,
-               blocked: np.ndarray | None = None, origins: tuple[int, ...] = ()) -> SotaTable:
+               blocked: np.ndarray | None = None, origins: tuple[int, ...] = (),
+               p: np.ndarray | None = None) -> SotaTable:
     """Fill J[·, 0..horizon] for ``destination`` with ``blocked`` edges removed.
+
+    ``p`` (per edge, the probability it is open when its tail is reached; None: p-blind) turns
+    the max over out-edges into the expected max of the module docstring.
 
     With ``origins`` (the robots heading to D start there), only the states a robot can occupy
     are solved: node i at r bins left needs r ≤ horizon − ⌊Σ floor·μ/δ⌋ from the nearest origin,
@@ -103,17 +118,18 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
     nodes_at = tails[starts] * width + pad
     group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, n]))
     used = np.zeros(n, dtype=bool)
+    node_value = _ExpectedMax(starts, n, None if p is None else p[edges])
     for r in range(horizon + 1 if n else 0):
         total = later.backup(flat, r, n)
         if total is None and not same.count(r):
             continue
         total = np.zeros(n) if total is None else total
-        best = np.maximum.reduceat(total, starts)
+        best = node_value(total)
         with_same = total
         for _ in range(n_nodes if same.count(r) else 0):
             flat[nodes_at + r] = best
             with_same = total + same.backup(flat, r, n)
-            again = np.maximum.reduceat(with_same, starts)
+            again = node_value(with_same)
             change = np.abs(again - best).max()
             best = again
             if change <= _FIXPOINT_TOL:
@@ -123,7 +139,45 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
     used_mask = np.zeros(net.num_edges, dtype=bool)
     used_mask[edges[used]] = True
     value = flat.reshape(n_nodes, width)[:, pad:].astype(np.float32)  # halves the cache
-    return SotaTable(destination=destination, value=value, used=used_mask)
+    return SotaTable(destination=destination, value=value, used=used_mask, kept=keep)
+
+
+class _ExpectedMax:
+    """Per tail group of the kept edges: max of the values (p-blind) or, p-aware, the expected
+    best open edge Σ_k v_(k)·p_(k)·Π_{l<k}(1 − p_(l)); only groups holding an edge with
+    0 < p < 1 need the sort, done at once on a padded (groups × out-degree) matrix."""
+
+    def __init__(self, starts: np.ndarray, n: int, p: np.ndarray | None) -> None:
+        self.starts = starts
+        self.groups = np.zeros(0, dtype=np.int64)
+        if p is None or not len(starts):
+            return
+        ends = np.r_[starts[1:], n]
+        group = np.repeat(np.arange(len(starts)), ends - starts)
+        uncertain = np.unique(group[(p > 0) & (p < 1)])
+        closed = np.unique(group[p <= 0])
+        self.groups = np.union1d(uncertain, closed)
+        if not len(self.groups):
+            return
+        width = int((ends - starts)[self.groups].max())
+        column = np.arange(width)
+        index = starts[self.groups][:, None] + column[None, :]
+        valid = column[None, :] < (ends - starts)[self.groups][:, None]
+        self.index = np.where(valid, index, 0)
+        self.p = np.where(valid, p[self.index], 0.0)
+        self.valid = valid
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        best = np.maximum.reduceat(values, self.starts)
+        if len(self.groups):
+            v = np.where(self.valid, values[self.index], -1.0)
+            order = np.argsort(-v, axis=1, kind="stable")
+            v = np.take_along_axis(v, order, axis=1)
+            p = np.take_along_axis(self.p, order, axis=1)
+            survive = np.cumprod(1.0 - p, axis=1)
+            before = np.c_[np.ones(len(v)), survive[:, :-1]]
+            best[self.groups] = (np.maximum(v, 0.0) * p * before).sum(axis=1)
+        return best
 
 
 class _Entries:
@@ -162,27 +216,53 @@ def _floor_bins_from(scenario: Scenario, costs: BinnedCosts, origins: tuple[int,
 
 
 class SotaTables:
-    """Per-destination tables, re-solved only when a revealed closure changes them.
+    """Per-destination tables, re-solved only when a revealed state changes them.
 
-    A closed edge that is nowhere the argmax of its tail's table row cannot change the table, so
-    the key is the smallest set of closed edges that the table in use relies on: start from no
-    closure and add every closed edge the current table uses, until none is left.
+    p-blind: a closed edge that is nowhere the argmax of its tail's table row cannot change the
+    table, so the key is the smallest set of closed edges that the table in use relies on: start
+    from no closure and add every closed edge the current table uses, until none is left.
+    p-aware: every revealed state of an uncertain edge inside the task's solve window changes
+    the expectations, so the key is the revealed states of those edges.
     """
 
-    def __init__(self, scenario: Scenario, costs: BinnedCosts, capacity: int) -> None:
+    def __init__(self, scenario: Scenario, costs: BinnedCosts, capacity: int,
+                 p_aware: bool = False) -> None:
         self.scenario = scenario
         self.costs = costs
+        self.p_aware = p_aware
         self._tables: LRU[SotaTable] = LRU(capacity)
         self._effective: LRU[tuple[int, ...]] = LRU(16 * capacity)
+        self._window: dict[tuple, np.ndarray] = {}
 
     def get(self, destination: int, horizon: int, origins: tuple[int, ...],
             knowledge: Knowledge) -> SotaTable:
         """The table for robots heading to ``destination`` from ``origins`` (see `solve_sota`)."""
         task = (destination, horizon, origins)
+        if self.p_aware:
+            return self._aware(task, knowledge)
         closed = knowledge.closed_key
         effective = self._effective.get((task, closed),
                                         lambda: self._effective_closures(task, closed))
         return self._table(task, effective)
+
+    def _aware(self, task: tuple, knowledge: Knowledge) -> SotaTable:
+        window = self._window.get(task)
+        if window is None:
+            destination, horizon, origins = task
+            kept = solve_sota(self.scenario, self.costs, destination, horizon, None, origins,
+                              self.scenario.p).kept
+            window = self._window[task] = kept & (self.scenario.p < 1.0)
+        revealed = tuple(pair for pair in knowledge.revealed_key if window[pair[0]])
+
+        def make() -> SotaTable:
+            p = self.scenario.p.copy()
+            for edge, known in revealed:
+                p[edge] = 1.0 if known == OPEN else 0.0
+            blocked = p <= 0.0
+            destination, horizon, origins = task
+            return solve_sota(self.scenario, self.costs, destination, horizon,
+                              blocked if blocked.any() else None, origins, p)
+        return self._tables.get((task, "p", revealed), make)
 
     def _table(self, task: tuple, effective: tuple[int, ...]) -> SotaTable:
         def make() -> SotaTable:
