@@ -113,9 +113,9 @@ def test_dot_value_is_at_least_the_let_paths_on_time_probability(seed):
     assert dot_value >= let_value - 1e-6
 
 
-def test_dot_table_is_resolved_only_for_closures_it_uses():
+def test_p_blind_dot_table_is_resolved_only_for_closures_it_uses():
     s = random_scenario(0, nodes=7, robots=1)
-    policy = PolicySpec("dot").build()
+    policy = PolicySpec("dot", {"p_aware": False}).build()
     policy.reset(s, 0)
     obs = origin_observation(s)
     table = policy.table(obs)
@@ -138,7 +138,7 @@ def test_fma_bound_covers_the_monte_carlo_late_probability_of_its_path():
             (2, 3, 0.3)]
     s = certain_scenario(rows, 1, 5, budget=2.6, cv=0.35, seed=4)
     obs = origin_observation(s)
-    policy = PolicySpec("fma").build()
+    policy = PolicySpec("fma", {"score": "markov"}).build()
     policy.reset(s, 0)
     plan = policy.plan(obs)
     path = np.array(plan.path)

@@ -1,13 +1,20 @@
 """FMA — the fourth moment approach (Guo et al. 2022; BASELINES.md; ϑ = 0.05, K1 = K2 = 200).
 
-A fixed path scored by a fourth-moment bound on its lateness. For a path with cost C and τ left,
-Z = C − τ; its raw moments come from the path's cumulants, the sums of the link cumulants
-(:mod:`marvel_sumo.policies.link_moments`, the engine's truncated-normal costs). For any a > 0,
-Markov's inequality on (Z + a)⁴ gives
+A fixed path scored from the first four moments of its cost C, which come from the path's
+cumulants, the sums of the link cumulants (:mod:`marvel_sumo.policies.link_moments`, the
+engine's truncated-normal costs). With τ left, the path's lateness is
 
-    P(Z ≥ 0) ≤ g(a) = E[(Z + a)⁴] / a⁴ = (m4 + 4a·m3 + 6a²·m2 + 4a³·m1 + a⁴) / a⁴,
+    g = 1 − P(C ≤ τ) · Π_{e on the path, unknown} p_e,
 
-and the path's score is g = min(1, min_a g(a)) over a log grid of a (any a keeps it a bound).
+P(C ≤ τ) from the **Cornish–Fisher** four-moment approximation of C's distribution
+(:mod:`marvel_sumo.policies.four_moment`, ``score = "cornish-fisher"``, the default), and the
+product the chance that the path's unknown links are open (``p_aware``, default True; with
+``--set p_aware=false`` unknown links count as open, as in the paper).
+
+``score = "markov"`` keeps the earlier fourth-moment bound for comparison: with Z = C − τ and any
+a > 0, Markov's inequality on (Z + a)⁴ gives P(Z ≥ 0) ≤ E[(Z + a)⁴]/a⁴, minimised over a log grid
+of a. It is ≥ 1 whenever τ is at or below the path mean, so at tf ≤ 1 it ranks nothing and FMA
+degenerates to LET; the Cornish–Fisher estimate ranks paths there too.
 
 Search: start from the LET routing tree of the known graph (unknown edges assumed open); each of
 at most K1 rounds scores up to K2 single-successor changes of nodes on the current path
@@ -25,8 +32,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from marvel_sumo.engine.knowledge import UNKNOWN
 from marvel_sumo.engine.observation import Observation
 from marvel_sumo.policies.base import register
+from marvel_sumo.policies.four_moment import on_time_probability
 from marvel_sumo.policies.let import optimistic_table
 from marvel_sumo.policies.link_moments import cumulants, moments_from_cumulants
 from marvel_sumo.policies.lru import LRU, same_costs
@@ -49,6 +58,17 @@ def lateness_bound(kappa: np.ndarray, tau: float) -> np.ndarray:
     return np.minimum(g.min(axis=1), 1.0)
 
 
+def path_lateness(values: np.ndarray, tau: float, score: str) -> np.ndarray:
+    """g per column of path sums ``values``: rows κ₁..κ₄ and Σ log p_e (module docstring)."""
+    if score == "markov":
+        on_time = 1.0 - lateness_bound(values[:4], tau)
+    elif score == "cornish-fisher":
+        on_time = on_time_probability(values[:4], tau)
+    else:
+        raise ValueError(f"fma: score must be 'cornish-fisher' or 'markov', not {score!r}")
+    return 1.0 - on_time * np.exp(values[4])
+
+
 @dataclass
 class FmaPlan:
     path: tuple[int, ...]
@@ -63,6 +83,8 @@ class FMA:
     k1: int = 200
     k2: int = 200
     seed: int = 0
+    p_aware: bool = True
+    score: str = "cornish-fisher"
     name: str = field(default="fma", init=False)
     replan_on_reveal: bool = field(default=True, init=False, repr=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
@@ -82,7 +104,9 @@ class FMA:
         path = self._following.get(obs.robot)
         blocked = not path or int(path[0]) not in obs.choices
         if blocked or (self.replan_on_reveal and obs.knowledge.closed[path].any()):
-            key = (obs.node, obs.destination, round(obs.remaining, 9), obs.knowledge.closed_key)
+            k = obs.knowledge
+            key = (obs.node, obs.destination, round(obs.remaining, 9),
+                   k.revealed_key if self.p_aware else k.closed_key)
             path = list(self._plans.get(key, lambda: self.plan(obs).path))
         self._following[obs.robot] = path[1:]
         return int(path[0])
@@ -101,8 +125,13 @@ class FMA:
             return FmaPlan((int(obs.choices[0]),), 1.0, 0)
         succ[start] = self._let.best_choice(start_edges, distance)[0]
         rng = np.random.default_rng([self.seed, start, obs.destination])
-        tree = TreeSums(net, succ, self._kappa)
-        bound = float(lateness_bound(tree.total[:, [start]], obs.remaining)[0])
+        log_p = np.zeros(net.num_edges)
+        if self.p_aware:
+            unknown = obs.knowledge.state == UNKNOWN
+            log_p[unknown] = np.log(obs.scenario.p[unknown])
+        values = np.vstack([self._kappa, log_p])
+        tree = TreeSums(net, succ, values)
+        bound = float(path_lateness(tree.total[:, [start]], obs.remaining, self.score)[0])
         rounds = 0
         for rounds in range(1, self.k1 + 1):
             path_nodes = self._path_nodes(net, succ, start, obs.destination)
@@ -113,14 +142,14 @@ class FMA:
             if len(e) == 0:
                 break
             prefix = tree.total[:, [start]] - tree.total[:, v]
-            kappa = prefix + self._kappa[:, e] + tree.total[:, net.head[e]]
-            scores = lateness_bound(kappa, obs.remaining)
+            kappa = prefix + values[:, e] + tree.total[:, net.head[e]]
+            scores = path_lateness(kappa, obs.remaining, self.score)
             best = int(np.argmin(scores))
             if scores[best] > bound * (1.0 - self.theta) or scores[best] >= bound:
                 break
             succ[v[best]] = e[best]
             bound = float(scores[best])
-            tree = TreeSums(net, succ, self._kappa)
+            tree = TreeSums(net, succ, values)
         path = self._path_edges(net, succ, start, obs.destination)
         return FmaPlan(tuple(path), bound, rounds)
 

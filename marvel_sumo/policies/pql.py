@@ -15,9 +15,16 @@ the block's start (exactly the per-iteration rule when ``block = 1``; the lag ch
 Warm start: Q(e, r) = Φ((rδ − μ_e − d_j)/√(σ_e² + s_j²)), d_j and s_j² the mean and variance of
 the LET path from j.
 
-Tables are keyed by (destination, planning node, known closures) and cached across episodes; a
-robot re-plans from its node when a closure on its table's links is revealed. The training
-generator is seeded by ``seed`` and the key, so a table never depends on the episode.
+**p-aware** (``p_aware``, default True; ``--set p_aware=false`` is the paper's form, where
+unknown edges are open): each simulated traversal also samples the closures, every unknown link
+open with its p_e (known states are p ∈ {0, 1}), and the target's max runs over the sampled-open
+out-links of j only — the closures a robot meets on arrival at j. Q then estimates the expected
+best open continuation, the fixed point of p-aware DOT on the pruned links.
+
+Tables are keyed by (destination, planning node, known closures, and p-aware the revealed states
+of the table's links) and cached across episodes; a robot re-plans from its node when a closure
+on its table's links is revealed. The training generator is seeded by ``seed`` and the key, so a
+table never depends on the episode.
 """
 
 from __future__ import annotations
@@ -28,6 +35,7 @@ import networkx as nx
 import numpy as np
 from scipy.special import ndtr
 
+from marvel_sumo.engine.knowledge import CLOSED, OPEN
 from marvel_sumo.engine.observation import Observation
 from marvel_sumo.policies.base import register
 from marvel_sumo.policies.let import optimistic_table
@@ -53,15 +61,27 @@ class QTable:
         return float(self.q[self.row[edge], min(r, self.q.shape[1] - 1)])
 
 
+def pruned_links(scenario: Scenario, graph: nx.DiGraph, source: int, destination: int,
+                 closed: np.ndarray, k: int) -> np.ndarray:
+    """The links of the K least-μ loopless paths from ``source`` on the known graph, sorted."""
+    paths = k_shortest_edge_paths(scenario, graph, source, destination, closed, k)
+    return np.unique(np.concatenate(paths)) if paths else np.zeros(0, dtype=np.int64)
+
+
 def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
             destination: int, source: int, closed: np.ndarray, distance: np.ndarray, k: int,
-            alpha: float, iterations: int, block: int, rng: np.random.Generator) -> QTable:
-    """Q-learning on the links of the K shortest paths from ``source`` (module docstring)."""
+            alpha: float, iterations: int, block: int, rng: np.random.Generator,
+            p: np.ndarray | None = None, edges: np.ndarray | None = None) -> QTable:
+    """Q-learning on the links of the K shortest paths from ``source`` (module docstring).
+
+    ``p``: per network edge, the probability it is open when reached (None: p-blind);
+    ``edges``: the pruned links when already known (`pruned_links`).
+    """
     net = scenario.network
-    paths = k_shortest_edge_paths(scenario, graph, source, destination, closed, k)
-    if not paths:
+    if edges is None:
+        edges = pruned_links(scenario, graph, source, destination, closed, k)
+    if not len(edges):
         return QTable(np.zeros(0, dtype=np.int64), np.zeros((0, horizon + 1)), {})
-    edges = np.unique(np.concatenate(paths))
     edges = edges[np.argsort(net.tail[edges], kind="stable")]
     nodes = np.unique(np.r_[net.tail[edges], net.head[edges]])
     local = {int(v): i for i, v in enumerate(nodes)}
@@ -74,18 +94,31 @@ def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
     r = np.arange(horizon + 1)
     q = _warm_start(scenario, grid, edges, distance, closed, destination, r)
     mu, sigma = scenario.mu[edges], scenario.sigma[edges]
+    p_links = None if p is None else p[edges]
+    uncertain = p_links is not None and bool(((p_links > 0) & (p_links < 1)).any())
     decay = (1.0 - alpha) ** np.arange(block - 1, -1, -1)
     done = 0
     while done < iterations:
         b = min(block, iterations - done)
-        value = np.zeros((len(nodes), width))
-        value[tail_rows, 1:] = np.maximum.reduceat(q, starts, axis=0)
-        value[goal, 1:] = 1.0
         cost = scenario.travel_time.quantile(mu[None, :], sigma[None, :],
                                              rng.random((b, len(edges))))
         bins = np.rint(cost / grid.delta).astype(np.int64)
         column = np.maximum(r[None, None, :] - bins[:, :, None] + 1, 0)
-        target = value.ravel()[head[None, :, None] * width + column]
+        if uncertain:
+            # one closure draw per iteration: the out-links of j that are open on arrival
+            is_open = rng.random((b, len(edges))) < p_links[None, :]
+            value = np.zeros((b, len(nodes), width))
+            value[:, tail_rows, 1:] = np.maximum.reduceat(
+                np.where(is_open[:, :, None], q[None, :, :], 0.0), starts, axis=1)
+            value[:, goal, 1:] = 1.0
+            sample = np.arange(b)[:, None, None] * (len(nodes) * width)
+            target = value.ravel()[sample + head[None, :, None] * width + column]
+        else:
+            value = np.zeros((len(nodes), width))
+            value[tail_rows, 1:] = np.maximum.reduceat(
+                q if p_links is None else np.where(p_links[:, None] > 0, q, 0.0), starts, axis=0)
+            value[goal, 1:] = 1.0
+            target = value.ravel()[head[None, :, None] * width + column]
         weights = alpha * decay[-b:]
         q = (1.0 - alpha) ** b * q + np.tensordot(weights, target, axes=(0, 0))
         done += b
@@ -118,6 +151,7 @@ class PQL:
     max_bins: int = 200
     block: int = 50
     seed: int = 0
+    p_aware: bool = True
     name: str = field(default="pql", init=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
     _tables: LRU | None = field(default=None, init=False, repr=False)
@@ -128,6 +162,7 @@ class PQL:
         grid = TimeGrid.for_scenario(scenario, self.delta, self.max_bins)
         if not same_costs(self._scenario, scenario) or grid != self._grid:
             self._tables = LRU(256)
+            self._links = LRU(1024)
             self._graph = scenario.network.to_networkx(scenario.mu)
         self._grid = grid
         self._horizon = horizons(scenario, grid)
@@ -141,14 +176,23 @@ class PQL:
         closed = obs.knowledge.closed
         if table is None or closed[table.edges].any() or \
                 not any(int(e) in table.row for e in obs.choices):
+            k = obs.knowledge
             horizon = self._horizon[obs.destination][0]
-            key = (obs.destination, obs.node, horizon, obs.knowledge.closed_key)
-            rng = np.random.default_rng([self.seed, obs.destination, obs.node,
-                                         *obs.knowledge.closed_key])
+            links = self._links.get((obs.destination, obs.node, k.closed_key), lambda: pruned_links(
+                obs.scenario, self._graph, obs.node, obs.destination, closed, self.k))
+            p = None
+            key = (obs.destination, obs.node, horizon, k.closed_key)
+            if self.p_aware:
+                p = np.where(k.state == OPEN, 1.0, np.where(k.state == CLOSED, 0.0,
+                                                            obs.scenario.p))
+                key += tuple(int(e) for e in links if k.state[e] == OPEN and
+                             obs.scenario.p[e] < 1.0)
+            rng = np.random.default_rng([self.seed, obs.destination, obs.node, *k.closed_key,
+                                         *key[4:]])
             table = self._tables.get(key, lambda: train_q(
                 obs.scenario, self._graph, self._grid, horizon, obs.destination, obs.node,
                 closed, optimistic_table(self._let, obs), self.k, self.alpha, self.iterations,
-                self.block, rng))
+                self.block, rng, p, links))
             self._robot_table[obs.robot] = table
         return table
 
