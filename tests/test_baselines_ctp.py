@@ -12,11 +12,11 @@ from helpers import network_from_edges, random_scenario
 from marvel_sumo.engine.graph import allowed_choices
 from marvel_sumo.engine.knowledge import CLOSED, OPEN, UNKNOWN, Knowledge
 from marvel_sumo.engine.observation import Observation, TeamView
-from marvel_sumo.evaluate import episode_seeds, run_episodes
+from marvel_sumo.evaluate import episode_seeds, evaluate, run_episodes
 from marvel_sumo.network.paths import shortest_time
 from marvel_sumo.policies import PolicySpec
 from marvel_sumo.policies.planner import CostToGoCache
-from marvel_sumo.policies.rao import RaoSearch
+from marvel_sumo.policies.rao import RaoSearch, certainty_equivalent
 from marvel_sumo.scenario.model import CostModel, Robot, Scenario, UncertainSpec
 
 
@@ -60,14 +60,15 @@ def test_rao_with_every_p_one_follows_dijkstra(seed):
 
 
 def exhaustive_value(s: Scenario, destination: int, node: int, state: np.ndarray,
-                     omega: float, penalty: float, branch: tuple, root: bool) -> float:
-    """Expectimin over every belief, with the search's rules: no return to a belief without new
-    knowledge, and a belief from which D is unreachable on its known graph costs the penalty."""
+                     omega: float, branch: tuple, root: bool) -> tuple[float, float]:
+    """(failure probability, (1/ω)·log E[exp(ω·C)·1{arrive}]) by expectimin over every belief,
+    with the search's rules: no return to a belief without new knowledge; a belief from which D
+    is unreachable on its known graph, or with no move left, fails; failure ranks first."""
     net = s.network
     if node == destination:
-        return 0.0
+        return 0.0, 0.0
     if not np.isfinite(shortest_time(net, s.mu, node, destination, blocked=state == CLOSED)):
-        return penalty
+        return 1.0, -np.inf
     edges = net.out_of(node)
     if not root:
         edges = edges[state[edges] == OPEN]
@@ -78,16 +79,21 @@ def exhaustive_value(s: Scenario, destination: int, node: int, state: np.ndarray
         unknown = unknown[state[unknown] == UNKNOWN]
         if not len(unknown) and (j, state.tobytes()) in branch:
             continue
-        logs, probs = [], []
+        fail, logs, probs = 0.0, [], []
         for pattern in itertools.product((True, False), repeat=len(unknown)):
             is_open = np.array(pattern, dtype=bool)
             child = state.copy()
             child[unknown] = np.where(is_open, OPEN, CLOSED)
-            probs.append(float(np.prod(np.where(is_open, s.p[unknown], 1 - s.p[unknown]))))
-            logs.append(omega * exhaustive_value(s, destination, j, child, omega, penalty,
-                                                 branch + ((j, child.tobytes()),), False))
-        values.append(s.mu[e] + logsumexp(logs, b=probs) / omega)
-    return min(values) if values else penalty
+            prob = float(np.prod(np.where(is_open, s.p[unknown], 1 - s.p[unknown])))
+            child_fail, child_f = exhaustive_value(s, destination, j, child, omega,
+                                                   branch + ((j, child.tobytes()),), False)
+            fail += prob * child_fail
+            if child_f > -np.inf:
+                logs.append(omega * child_f)
+                probs.append(prob)
+        f = s.mu[e] + logsumexp(logs, b=probs) / omega if logs else -np.inf
+        values.append((round(fail, 12), f))
+    return min(values) if values else (1.0, -np.inf)
 
 
 def test_rao_value_equals_exhaustive_enumeration_on_a_tiny_ctp():
@@ -101,10 +107,35 @@ def test_rao_value_equals_exhaustive_enumeration_on_a_tiny_ctp():
     root = search.solve(0, obs.knowledge, obs.choices)
     assert root.solved
     state = obs.knowledge.state.copy()
-    truth = exhaustive_value(s, 3, 0, state, 2.0, search.penalty, ((0, state.tobytes()),), True)
-    assert root.f == pytest.approx(truth, rel=1e-12)
-    # the risk: both goal edges can be closed, so the value exceeds the all-open distance
-    assert truth > 2.0
+    fail, f = exhaustive_value(s, 3, 0, state, 2.0, ((0, state.tobytes()),), True)
+    assert root.fail == pytest.approx(fail, abs=1e-12)
+    assert root.f == pytest.approx(f, rel=1e-12)
+    # the risk: both goal edges can be closed, a failure with probability 0.4 · 0.5
+    assert fail == pytest.approx(0.2)
+
+
+def test_rao_never_strands_itself_where_the_old_dead_end_penalty_did():
+    """random_scenario(9): the search used to value a belief whose only moves return to the
+    branch as a finite dead-end penalty, cheaper than going on; it stranded in 65 % of the
+    episodes (J = 0 against LET 0.59); now it strands only where every policy must (the
+    closures cut the destination off), as often as LET."""
+    s = random_scenario(9, nodes=8, robots=1)
+    rao = evaluate(s, PolicySpec("rao"), episodes=300, seed=0)
+    let = evaluate(s, PolicySpec("let"), episodes=300, seed=0)
+    stranded = rao["robots"][0]["failures"].get("stranded", 0)
+    assert stranded <= let["robots"][0]["failures"].get("stranded", 0) < 0.2 * 300
+    assert rao["team_sota"] >= let["team_sota"] - 0.02
+
+
+def test_rao_certainty_equivalent_of_a_link_is_the_normal_mgf_without_truncation():
+    s = random_scenario(0, nodes=6, robots=1)
+    s = Scenario(s.name, s.network, s.robots, CostModel("free_flow", cv=0.2, floor=-50.0),
+                 s.uncertain, s.seed)
+    omega = 0.7
+    ce = certainty_equivalent(s, omega)
+    np.testing.assert_allclose(ce, s.mu + omega * s.sigma ** 2 / 2, rtol=1e-6)
+    truncated = certainty_equivalent(random_scenario(0, nodes=6, robots=1), omega)
+    assert (truncated >= s.mu).all()
 
 
 def test_ddp_takes_the_first_open_edge_of_its_list_and_its_lists_converge():

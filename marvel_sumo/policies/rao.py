@@ -2,18 +2,29 @@
 
 AND/OR search over beliefs (node, knowledge). An OR node chooses an open out-edge e = (v, j); the
 AND node that follows branches on what arriving at j reveals: every joint state of j's unknown
-uncertain out-edges, with its probability. Values are certainty equivalents of the exponential
-utility of the travel time,
+uncertain out-edges, with its probability. Values are exponential utilities of the travel time
+C, risk-averse with ω > 0: a belief is worth E[exp(ω·C)], reported as the certainty equivalent
+f = (1/ω)·log E[exp(ω·C)]. The link cost enters with its whole distribution (σ included):
 
-    Q(e) = μ_e + (1/ω)·log Σ_k p_k·exp(ω·f_k),   f(OR) = min_e Q(e),   f(D) = 0,
+    Q(e) = ce_e + (1/ω)·log Σ_k p_k·exp(ω·f_k),   ce_e = (1/ω)·log E[exp(ω·c_e)],
 
-and a belief with no usable edge costs the dead-end penalty (2 × the largest finite LET
-cost-to-go). Leaves are valued by the admissible heuristic h = Dijkstra on μ over the graph that
-their knowledge allows (unknown edges open). Each step expands the unexpanded tip of the best
-partial policy that is reached with the highest probability and backs values up to the root; the
-search stops when the root is solved or ``max_nodes`` OR nodes exist. A move back to a belief
-already on the branch (same node, no new knowledge) is never useful with positive costs and is
-not generated, so the search graph is a tree.
+ce_e from the engine's cost model (truncated normal; μ_e + ω·σ_e²/2 without truncation),
+computed by quadrature of its quantile function. ω is **scaled by the budget**: the search uses
+ω / T for a robot with budget T (ω = 2 then means the same risk attitude on the illustrative
+network, in minutes, as on SiouxFalls, in 0.01 h).
+
+Failure is not a cost: a belief from which D cannot be reached on its known graph, or that has
+no action left, is a failure (utility 0 on the mission, worse than any arrival). Values are the
+pair (failure probability π, E[exp(ω·C)·1{arrive}]) compared lexicographically (π first, to
+1e-12), so a search never prefers a dead end, however costly the alternatives.
+
+Leaves are valued by the admissible heuristic h = Dijkstra on ce over the graph that their
+knowledge allows (unknown edges open), with π = 0. Each step expands the unexpanded tip of the
+best partial policy that is reached with the highest probability and backs values up to the
+root; the search stops when the root is solved or ``max_nodes`` OR nodes exist. A move back to
+a belief already on the branch (same node, no new knowledge) only repeats a state at a cost and
+is not generated, so the search graph is a tree; a belief whose every move is such a return is
+therefore a failure (it is dominated: the robot should not have gone there), never a cheap end.
 
 Acting: follow the solved policy while the observed belief (node, revealed states) matches one
 of its branches; on a surprise (a teammate's reveal, an unexpanded tip) search again from the
@@ -27,20 +38,39 @@ import itertools
 from dataclasses import dataclass, field
 
 import numpy as np
-from scipy.special import logsumexp
+from scipy.special import logsumexp, ndtr
 
 from marvel_sumo.engine.knowledge import CLOSED, OPEN, UNKNOWN, Knowledge
 from marvel_sumo.engine.observation import Observation
 from marvel_sumo.policies.base import register
 from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
-from marvel_sumo.policies.routing_tree import dead_end_penalty
 from marvel_sumo.scenario.model import Scenario
+
+
+_Z = np.linspace(-8.0, 8.0, 321)
+_PHI = np.exp(-0.5 * _Z ** 2) / np.sqrt(2 * np.pi) * (_Z[1] - _Z[0])
+_TIE = 1e-12
+
+
+def certainty_equivalent(scenario: Scenario, omega: float) -> np.ndarray:
+    """ce_e = (1/ω)·log E[exp(ω·c_e)] per edge under the engine's cost model: the expectation
+    over the standard-normal level z of the draw c = quantile(Φ(z)) (trapezoid on a z grid)."""
+    if omega <= 0:
+        return scenario.mu.astype(float).copy()
+    u = ndtr(_Z)[None, :]
+    cost = scenario.travel_time.quantile(scenario.mu[:, None], scenario.sigma[:, None], u)
+    cost = np.where(np.isfinite(cost), cost, scenario.mu[:, None])
+    weights = _PHI / _PHI.sum()
+    return logsumexp(omega * cost, b=weights[None, :], axis=1) / omega
 
 
 @dataclass(eq=False)
 class OrNode:
-    """A belief: the robot at ``node`` knowing ``revealed`` (sorted (edge, state) pairs)."""
+    """A belief: the robot at ``node`` knowing ``revealed`` (sorted (edge, state) pairs).
+
+    ``fail``: the chance of failing from here under the best partial policy; ``f``: (1/ω)·log of
+    E[exp(ω·C)·1{arrive}] (−inf when ``fail`` is 1)."""
 
     node: int
     revealed: tuple
@@ -49,6 +79,7 @@ class OrNode:
     parent: "AndNode | None" = None
     actions: list["AndNode"] | None = None
     best: "AndNode | None" = None
+    fail: float = 0.0
 
 
 @dataclass(eq=False)
@@ -60,21 +91,28 @@ class AndNode:
     outcomes: list[tuple[float, OrNode]]
     q: float = 0.0
     solved: bool = False
+    fail: float = 0.0
+
+    def rank(self) -> tuple[float, float, int]:
+        return (round(self.fail / _TIE) * _TIE, self.q, self.edge)
 
 
 class RaoSearch:
-    """One AND/OR search for one destination (see the module docstring)."""
+    """One AND/OR search for one destination (see the module docstring).
+
+    ``heuristic`` holds cost-to-go tables on the weights ``ce`` (the links' certainty
+    equivalents at this ``omega``; μ when ``ce`` is None)."""
 
     def __init__(self, scenario: Scenario, destination: int, heuristic: CostToGoCache,
-                 omega: float, max_nodes: int) -> None:
+                 omega: float, max_nodes: int, ce: np.ndarray | None = None) -> None:
         self.scenario = scenario
         self.destination = destination
         self.heuristic = heuristic
         self.omega = omega
         self.max_nodes = max_nodes
         self.created = 0
+        self.ce = scenario.mu if ce is None else ce
         net = scenario.network
-        self.penalty = dead_end_penalty(heuristic.table(destination, ("closed", ()), None))
         self._allowed_head = ~net.is_zone[net.head] | (net.head == destination)
 
     def solve(self, node: int, knowledge: Knowledge, choices: np.ndarray) -> OrNode:
@@ -82,6 +120,8 @@ class RaoSearch:
         self._base = knowledge.state.copy()
         root = self._belief(node, self._base, knowledge.revealed_key, None)
         self._root_choices = choices
+        if root.solved and root.node != self.destination:
+            root.solved = False  # the root's choices are known: search them even so
         while not root.solved and self.created < self.max_nodes:
             tip = self._best_tip(root)
             if tip is None:
@@ -100,7 +140,7 @@ class RaoSearch:
         blocked = (state == CLOSED) if closed else None
         h = self.heuristic.table(self.destination, ("closed", closed), blocked)[node]
         if not np.isfinite(h):
-            return OrNode(node, revealed, self.penalty, True, parent)
+            return OrNode(node, revealed, -np.inf, True, parent, fail=1.0)
         return OrNode(node, revealed, float(h), False, parent)
 
     def _state(self, belief: OrNode) -> np.ndarray:
@@ -116,7 +156,7 @@ class RaoSearch:
         stack = [(root, 1.0)]
         while stack:
             belief, p = stack.pop()
-            if belief.solved:
+            if belief.solved and belief is not root:
                 continue
             if belief.actions is None:
                 if p > best_p:
@@ -171,16 +211,23 @@ class RaoSearch:
     def _value(self, action: AndNode) -> None:
         p = np.array([q for q, _ in action.outcomes])
         f = np.array([child.f for _, child in action.outcomes])
-        mu = float(self.scenario.mu[action.edge])
-        action.q = mu + float(logsumexp(self.omega * f, b=p)) / self.omega
+        fail = np.array([child.fail for _, child in action.outcomes])
+        action.fail = float(min(1.0, p @ fail))
+        arrive = f > -np.inf
+        if arrive.any():
+            action.q = float(self.ce[action.edge]) + float(
+                logsumexp(self.omega * f[arrive], b=p[arrive])) / self.omega
+        else:
+            action.q = -np.inf
         action.solved = all(child.solved for _, child in action.outcomes)
 
     def _choose(self, belief: OrNode) -> None:
         if not belief.actions:
-            belief.f, belief.solved, belief.best = self.penalty, True, None
+            belief.f, belief.fail, belief.solved, belief.best = -np.inf, 1.0, True, None
             return
-        belief.best = min(belief.actions, key=lambda a: (a.q, a.edge))
+        belief.best = min(belief.actions, key=AndNode.rank)
         belief.f = belief.best.q
+        belief.fail = belief.best.fail
         belief.solved = belief.best.solved
 
     def _backup(self, belief: OrNode) -> None:
@@ -202,25 +249,37 @@ class RAO:
     _scenario: Scenario | None = field(default=None, init=False, repr=False)
 
     def reset(self, scenario: Scenario, seed: int) -> None:
-        if not same_costs(self._scenario, scenario):
+        if not same_costs(self._scenario, scenario) or self._scenario.p is not scenario.p:
             self._trees = LRU(128)
+            self._risk: dict[float, tuple[np.ndarray, CostToGoCache]] = {}
         self._scenario = scenario
         self._heuristic = same_scenario_cache(self._heuristic, scenario, scenario.mu)
         self._at: dict[int, AndNode] = {}
 
+    def risk(self, robot: int) -> tuple[float, np.ndarray, CostToGoCache]:
+        """ω / T for the robot's budget T, the links' certainty equivalents, their tables."""
+        budget = self._scenario.robots[robot].budget
+        omega = self.omega / budget if budget > 0 else self.omega
+        found = self._risk.get(omega)
+        if found is None:
+            ce = certainty_equivalent(self._scenario, omega)
+            found = self._risk[omega] = (ce, CostToGoCache(self._scenario, ce))
+        return (omega, *found)
+
     def search(self, obs: Observation) -> OrNode:
         """The solved (or node-capped) search tree rooted at the robot's belief."""
         k = obs.knowledge
-        key = (obs.node, obs.destination, k.revealed_key, tuple(obs.choices.tolist()))
+        omega, ce, tables = self.risk(obs.robot)
+        key = (obs.node, obs.destination, omega, k.revealed_key, tuple(obs.choices.tolist()))
         return self._trees.get(key, lambda: RaoSearch(
-            obs.scenario, obs.destination, self._heuristic, self.omega, self.max_nodes
+            obs.scenario, obs.destination, tables, omega, self.max_nodes, ce
         ).solve(obs.node, k, obs.choices))
 
     def decide(self, obs: Observation) -> int:
         belief = self._follow(obs)
         if belief is None or belief.best is None or int(belief.best.edge) not in obs.choices:
             belief = self.search(obs)
-        if belief.best is None:
+        if belief.best is None or belief.fail >= 1.0:
             return self._heuristic.best_choice(obs.choices, self._heuristic.table(
                 obs.destination, ("closed", obs.knowledge.closed_key),
                 obs.knowledge.closed if obs.knowledge.closed_key else None))[0]
