@@ -13,15 +13,25 @@ moments re-evaluated, until the lists stop changing and no mean moves by more th
 or MaxIt rounds. Known edge states enter as p ∈ {0, 1}: the lists are re-solved on every reveal
 (keyed by the revealed states; cached across episodes).
 
-Choices of ours (BASELINES.md leaves them open): ζ = 1; P = 2 × the largest finite LET
-cost-to-go to D on the known graph (a stranded robot costs more than any route); initial moments
-from the LET cost-to-go. The rounds are Jacobi sweeps (every list re-sorted against the previous
-moments); on small networks they settle in a few rounds, on Winnipeg about 20 of 1040 nodes keep
-swapping entries through cycles and the search stops at MaxIt.
+ζ is **tied to the budget** (``zeta_from_budget``, default True): the mean–std score is the
+normal-approximation quantile, and the route maximising P(C ≤ τ) ≈ Φ((τ − m)/s) is the one
+minimising m + ζ·s at ζ = (τ − m)/s of that route itself (the budget's z-score; negative at
+tf < 1, where spread helps). So at a robot's decision ζ is found by fixed-point iteration
+ζ ← (τ − E[C_i])/std(C_i) under the lists solved with ζ (from ζ = ``zeta``, at most 4 steps,
+ζ clipped to [−3, 3] and rounded to 0.25 so lists are shared across episodes), and re-found
+when the knowledge changes. ``--set zeta_from_budget=false`` keeps the fixed ``zeta`` (1).
+
+Other choices of ours (BASELINES.md leaves them open): P = 2 × the largest finite LET cost-to-go
+to D on the known graph (a stranded robot costs more than any route); initial moments from the
+LET cost-to-go. The rounds are Jacobi sweeps (every list re-sorted against the previous moments);
+on small networks they settle in a few rounds, on Winnipeg about 20 of 1040 nodes keep swapping
+entries through cycles and the search stops at MaxIt. Every solve that stops at MaxIt without
+settling is counted in ``DDP.unsettled`` (and logged once per scenario as a warning).
 """
 
 from __future__ import annotations
 
+import logging
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,6 +43,11 @@ from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.policies.routing_tree import dead_end_penalty, usable_edges
 from marvel_sumo.scenario.model import Scenario
+
+_LOG = logging.getLogger(__name__)
+_ZETA_STEP = 0.25
+_ZETA_LIMIT = 3.0
+_ZETA_ROUNDS = 4
 
 
 @dataclass(frozen=True)
@@ -114,7 +129,10 @@ class DDP:
     theta: float = 0.1
     max_it: int = 200
     zeta: float = 1.0
+    zeta_from_budget: bool = True
     name: str = field(default="ddp", init=False)
+    unsettled: int = field(default=0, init=False)
+    solves: int = field(default=0, init=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
     _solved: LRU | None = field(default=None, init=False, repr=False)
     _scenario: Scenario | None = field(default=None, init=False, repr=False)
@@ -124,15 +142,58 @@ class DDP:
             self._solved = LRU(4096)
             m = scenario.travel_time.raw_moments(scenario.mu, scenario.sigma, 2)
             self._c1, self._c2 = m[1], m[2]
+            self._warned = False
         self._scenario = scenario
         self._let = same_scenario_cache(self._let, scenario, scenario.mu)
+        self._zeta: dict[tuple, float] = {}
 
-    def lists(self, obs: Observation) -> DecisionLists:
+    def lists(self, obs: Observation, zeta: float | None = None) -> DecisionLists:
+        """The lists for the robot's destination and knowledge, at ``zeta`` (default: the
+        robot's budget-tied ζ, or the fixed one)."""
         k = obs.knowledge
+        if zeta is None:
+            zeta = self.robot_zeta(obs)
         table = self._let.table(obs.destination, ("closed", k.closed_key),
                                 k.closed if k.closed_key else None)
-        return self._solved.get((obs.destination, k.revealed_key), lambda: solve_lists(
-            obs.scenario, obs.destination, k, table, self.zeta, self.theta, self.max_it))
+        return self._solved.get((obs.destination, k.revealed_key, zeta),
+                                lambda: self._solve(obs, k, table, zeta))
+
+    def _solve(self, obs: Observation, k, table: np.ndarray, zeta: float) -> DecisionLists:
+        solved = solve_lists(obs.scenario, obs.destination, k, table, zeta, self.theta,
+                             self.max_it)
+        self.solves += 1
+        if not solved.converged:
+            self.unsettled += 1
+            if not self._warned:
+                self._warned = True
+                _LOG.warning("ddp: decision lists toward node %d did not settle in %d rounds "
+                             "on %s (counted in DDP.unsettled)", obs.destination, self.max_it,
+                             obs.scenario.name)
+        return solved
+
+    def robot_zeta(self, obs: Observation) -> float:
+        """ζ for this robot now: the fixed ``zeta``, or the budget's z-score fixed point."""
+        if not self.zeta_from_budget:
+            return float(self.zeta)
+        key = (obs.robot, obs.knowledge.revealed_key)
+        found = self._zeta.get(key)
+        if found is not None:
+            return found
+        zeta, seen = float(self.zeta), set()
+        for _ in range(_ZETA_ROUNDS):
+            seen.add(zeta)
+            solved = self.lists(obs, zeta)
+            mean = solved.mean[obs.node]
+            std = np.sqrt(max(solved.second[obs.node] - mean ** 2, 0.0))
+            z = (obs.remaining - mean) / std if std > 0 else float(self.zeta)
+            z = float(np.clip(np.round(z / _ZETA_STEP) * _ZETA_STEP, -_ZETA_LIMIT,
+                              _ZETA_LIMIT)) + 0.0  # no -0.0 key
+            if z in seen:
+                zeta = z
+                break
+            zeta = z
+        self._zeta[key] = zeta
+        return zeta
 
     def decide(self, obs: Observation) -> int:
         """The first open edge of the node's list (at an origin zone: the best-scored choice)."""
@@ -148,5 +209,5 @@ class DDP:
         head = obs.scenario.network.head[choices]
         var = np.maximum(self._c2[choices] - self._c1[choices] ** 2 + solved.second[head] -
                          solved.mean[head] ** 2, 0.0)
-        score = self._c1[choices] + solved.mean[head] + self.zeta * np.sqrt(var)
+        score = self._c1[choices] + solved.mean[head] + self.robot_zeta(obs) * np.sqrt(var)
         return int(choices[np.lexsort((choices, score))[0]])
