@@ -140,7 +140,8 @@ def test_rao_certainty_equivalent_of_a_link_is_the_normal_mgf_without_truncation
 
 def test_ddp_takes_the_first_open_edge_of_its_list_and_its_lists_converge():
     s = random_scenario(4, nodes=8, robots=1)
-    policy = PolicySpec("ddp").build()
+    fixed = {"zeta_from_budget": False}  # the list mechanics at the fixed ζ = 1
+    policy = PolicySpec("ddp", fixed).build()
     policy.reset(s, 0)
     net = s.network
     rng = np.random.default_rng(1)
@@ -158,7 +159,7 @@ def test_ddp_takes_the_first_open_edge_of_its_list_and_its_lists_converge():
         listed = solved.lists[node]
         first_open = next(int(e) for e in listed if knowledge.state[e] == OPEN)
         assert policy.decide(obs) == first_open
-        longer = PolicySpec("ddp", {"max_it": solved.rounds + 5}).build()
+        longer = PolicySpec("ddp", {"max_it": solved.rounds + 5, **fixed}).build()
         longer.reset(s, 0)
         again = longer.lists(obs)
         assert all(np.array_equal(again.lists[v], solved.lists[v]) for v in solved.lists)
