@@ -9,6 +9,10 @@ expected time.
 ``p_aware`` (default True): J is the expected best open out-edge of a node whose unknown
 out-edges are revealed on arrival (the p_e of the scenario; exact for one robot without
 revisits). ``--set p_aware=false`` is the paper's DOT, where unknown edges count as open.
+A p-aware table is solved from the robot's node for its remaining bins (rounded up to an eighth
+of the horizon, so tables are shared across episodes), on the states it can still reach in
+time, and kept while no revealed state it relies on changes
+(:func:`marvel_sumo.policies.sota_table.relied_on`): a teammate's reveal ahead, or a closure.
 
 ``dot-path``: the paper's fixed-path form. At the origin, follow the policy U from (O, r) with
 each link's *mean* cost (r ← r − round(E[c_e]/δ)) to get a path, then drive it; re-plan the same
@@ -32,11 +36,12 @@ from marvel_sumo.policies.base import register
 from marvel_sumo.policies.let import optimistic_table
 from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
-from marvel_sumo.policies.sota_table import SotaTable, SotaTables
+from marvel_sumo.policies.sota_table import AwarePlan, SotaTable, SotaTables
 from marvel_sumo.policies.time_grid import BinnedCosts, TimeGrid, horizons
 from marvel_sumo.scenario.model import Scenario
 
 _TIE = 1e-12
+_HORIZON_STEPS = 8  # p-aware tables are solved for the remaining bins rounded up to H/8
 
 
 @register("dot", "DOT: exact SOTA dynamic program on a time grid, adaptive, re-solved on closure")
@@ -61,10 +66,22 @@ class DOT:
             self._tables = SotaTables(scenario, costs, self.cache_tables, self.p_aware)
         self._grid = grid
         self._let = same_scenario_cache(self._let, scenario, scenario.mu)
+        self._current: dict[int, AwarePlan] = {}
 
     def table(self, obs: Observation) -> SotaTable:
         horizon, origins = self._horizon[obs.destination]
-        return self._tables.get(obs.destination, horizon, origins, obs.knowledge)
+        if not self.p_aware:
+            return self._tables.get(obs.destination, horizon, origins, obs.knowledge)
+        visited = set(obs.path)
+        plan = self._current.get(obs.robot)
+        if plan is not None and plan.still_valid(obs.scenario, obs.knowledge, visited):
+            return plan.table
+        step = max(1, horizon // _HORIZON_STEPS)
+        r = self._grid.bins(obs.remaining)
+        bins = min(horizon, step * max(1, -(-(r + 1) // step)))
+        plan = self._tables.aware(obs.destination, bins, obs.node, obs.knowledge, visited)
+        self._current[obs.robot] = plan
+        return plan.table
 
     def edge_values(self, obs: Observation, edges: np.ndarray, r: int) -> np.ndarray:
         """The on-time probability of each of ``edges`` (out-edges of ``obs.node``) with r bins."""

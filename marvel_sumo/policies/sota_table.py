@@ -41,6 +41,7 @@ from marvel_sumo.policies.time_grid import BinnedCosts
 from marvel_sumo.scenario.model import Scenario
 
 _FIXPOINT_TOL = 1e-13
+_AWARE_FIXPOINT_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -85,13 +86,8 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
     """
     net = scenario.network
     n_nodes = net.num_nodes
-    to_goal, _ = scenario.reverse_graph.cost_to_go(costs.min_bin.astype(float), destination,
-                                                   blocked)
-    from_start = _floor_bins_from(scenario, costs, origins, blocked)
-    keep = net.through_edge & (net.tail != destination) & \
-        (from_start[net.tail] + costs.min_bin + to_goal[net.head] <= horizon)
-    if blocked is not None:
-        keep &= ~blocked
+    keep, to_goal, from_start = solve_window(scenario, costs, destination, horizon, origins,
+                                             blocked)
     edges = np.flatnonzero(keep)
     edges = edges[np.argsort(net.tail[edges], kind="stable")]
     n = len(edges)
@@ -119,6 +115,8 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
     group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, n]))
     used = np.zeros(n, dtype=bool)
     node_value = _ExpectedMax(starts, n, None if p is None else p[edges])
+    # the expected max converges geometrically around zero-bin cycles: stop at float32 precision
+    tolerance = _FIXPOINT_TOL if p is None else _AWARE_FIXPOINT_TOL
     for r in range(horizon + 1 if n else 0):
         total = later.backup(flat, r, n)
         if total is None and not same.count(r):
@@ -132,7 +130,7 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
             again = node_value(with_same)
             change = np.abs(again - best).max()
             best = again
-            if change <= _FIXPOINT_TOL:
+            if change <= tolerance:
                 break
         flat[nodes_at + r] = best
         used |= (with_same >= best[group] - 1e-12) & (best[group] > 0)
@@ -140,6 +138,22 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
     used_mask[edges[used]] = True
     value = flat.reshape(n_nodes, width)[:, pad:].astype(np.float32)  # halves the cache
     return SotaTable(destination=destination, value=value, used=used_mask, kept=keep)
+
+
+def solve_window(scenario: Scenario, costs: BinnedCosts, destination: int, horizon: int,
+                 origins: tuple[int, ...] = (), blocked: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(kept edges, floor bins to D, floor bins from the nearest origin): an edge is kept when a
+    robot leaving one of ``origins`` with ``horizon`` bins can take it and still reach D."""
+    net = scenario.network
+    to_goal, _ = scenario.reverse_graph.cost_to_go(costs.min_bin.astype(float), destination,
+                                                   blocked)
+    from_start = _floor_bins_from(scenario, costs, origins, blocked)
+    keep = net.through_edge & (net.tail != destination) & \
+        (from_start[net.tail] + costs.min_bin + to_goal[net.head] <= horizon)
+    if blocked is not None:
+        keep &= ~blocked
+    return keep, to_goal, from_start
 
 
 class _ExpectedMax:
@@ -166,16 +180,17 @@ class _ExpectedMax:
         self.index = np.where(valid, index, 0)
         self.p = np.where(valid, p[self.index], 0.0)
         self.valid = valid
+        self.row_offset = (np.arange(len(self.groups)) * width)[:, None]
 
     def __call__(self, values: np.ndarray) -> np.ndarray:
         best = np.maximum.reduceat(values, self.starts)
         if len(self.groups):
             v = np.where(self.valid, values[self.index], -1.0)
-            order = np.argsort(-v, axis=1, kind="stable")
-            v = np.take_along_axis(v, order, axis=1)
-            p = np.take_along_axis(self.p, order, axis=1)
-            survive = np.cumprod(1.0 - p, axis=1)
-            before = np.c_[np.ones(len(v)), survive[:, :-1]]
+            flat = np.argsort(-v, axis=1, kind="stable") + self.row_offset
+            v = v.ravel()[flat]
+            p = self.p.ravel()[flat]
+            before = np.ones_like(p)
+            np.cumprod(1.0 - p[:, :-1], axis=1, out=before[:, 1:])
             best[self.groups] = (np.maximum(v, 0.0) * p * before).sum(axis=1)
         return best
 
@@ -221,8 +236,9 @@ class SotaTables:
     p-blind: a closed edge that is nowhere the argmax of its tail's table row cannot change the
     table, so the key is the smallest set of closed edges that the table in use relies on: start
     from no closure and add every closed edge the current table uses, until none is left.
-    p-aware: every revealed state of an uncertain edge inside the task's solve window changes
-    the expectations, so the key is the revealed states of those edges.
+    p-aware (`aware`): a robot's table is solved from its own node and remaining bins, so the
+    window (the states it can still occupy) shrinks as it goes; the key is the revealed states it
+    relies on (`relied_on`).
     """
 
     def __init__(self, scenario: Scenario, costs: BinnedCosts, capacity: int,
@@ -232,37 +248,34 @@ class SotaTables:
         self.p_aware = p_aware
         self._tables: LRU[SotaTable] = LRU(capacity)
         self._effective: LRU[tuple[int, ...]] = LRU(16 * capacity)
-        self._window: dict[tuple, np.ndarray] = {}
+        self._windows: LRU[np.ndarray] = LRU(64 * capacity)
 
     def get(self, destination: int, horizon: int, origins: tuple[int, ...],
             knowledge: Knowledge) -> SotaTable:
         """The table for robots heading to ``destination`` from ``origins`` (see `solve_sota`)."""
         task = (destination, horizon, origins)
-        if self.p_aware:
-            return self._aware(task, knowledge)
         closed = knowledge.closed_key
         effective = self._effective.get((task, closed),
                                         lambda: self._effective_closures(task, closed))
         return self._table(task, effective)
 
-    def _aware(self, task: tuple, knowledge: Knowledge) -> SotaTable:
-        window = self._window.get(task)
-        if window is None:
-            destination, horizon, origins = task
-            kept = solve_sota(self.scenario, self.costs, destination, horizon, None, origins,
-                              self.scenario.p).kept
-            window = self._window[task] = kept & (self.scenario.p < 1.0)
-        revealed = tuple(pair for pair in knowledge.revealed_key if window[pair[0]])
+    def aware(self, destination: int, horizon: int, origin: int, knowledge: Knowledge,
+              visited: set[int]) -> "AwarePlan":
+        """The p-aware table for a robot at ``origin`` with ``horizon`` bins (see `AwarePlan`)."""
+        task = (destination, horizon, (origin,))
+        window = self._windows.get(task, lambda: solve_window(
+            self.scenario, self.costs, destination, horizon, (origin,))[0] &
+            (self.scenario.p < 1.0))
+        key = relied_on(self.scenario, window, knowledge, visited)
 
         def make() -> SotaTable:
             p = self.scenario.p.copy()
-            for edge, known in revealed:
+            for edge, known in key:
                 p[edge] = 1.0 if known == OPEN else 0.0
             blocked = p <= 0.0
-            destination, horizon, origins = task
             return solve_sota(self.scenario, self.costs, destination, horizon,
-                              blocked if blocked.any() else None, origins, p)
-        return self._tables.get((task, "p", revealed), make)
+                              blocked if blocked.any() else None, (origin,), p)
+        return AwarePlan(self._tables.get((task, "p", key), make), window, key)
 
     def _table(self, task: tuple, effective: tuple[int, ...]) -> SotaTable:
         def make() -> SotaTable:
@@ -286,3 +299,29 @@ class SotaTables:
     @property
     def tables(self) -> list[SotaTable]:
         return self._tables.values()
+
+
+@dataclass(frozen=True)
+class AwarePlan:
+    """A p-aware table, the uncertain edges inside its solve window, and the revealed states
+    it was solved with."""
+
+    table: SotaTable
+    window: np.ndarray
+    key: tuple
+
+    def still_valid(self, scenario: Scenario, knowledge: Knowledge, visited: set[int]) -> bool:
+        """True when nothing revealed since changes what the table relies on."""
+        return set(relied_on(scenario, self.window, knowledge, visited)) <= set(self.key)
+
+
+def relied_on(scenario: Scenario, window: np.ndarray, knowledge: Knowledge,
+              visited: set[int]) -> tuple:
+    """The revealed states a p-aware table uses: every closure inside the window (p = 0), and
+    the openings inside it at nodes the robot has not visited. An opening at a node it has been
+    to keeps its prior p: the recursion assumes no revisit, and dropping such states lets one
+    table serve the whole way (a closure always counts, so a revisit is never planned through
+    an edge known closed)."""
+    tail = scenario.network.tail
+    return tuple((e, state) for e, state in knowledge.revealed_key if window[e] and
+                 (state != OPEN or int(tail[e]) not in visited))
