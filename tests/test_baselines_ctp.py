@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 
 import numpy as np
@@ -140,6 +141,7 @@ def test_rao_certainty_equivalent_of_a_link_is_the_normal_mgf_without_truncation
 
 def test_ddp_takes_the_first_open_edge_of_its_list_and_its_lists_converge():
     s = random_scenario(4, nodes=8, robots=1)
+    s = s.with_robots((dataclasses.replace(s.robots[0], budget=4 * s.robots[0].budget),))
     fixed = {"zeta_from_budget": False}  # the list mechanics at the fixed ζ = 1
     policy = PolicySpec("ddp", fixed).build()
     policy.reset(s, 0)
@@ -156,6 +158,8 @@ def test_ddp_takes_the_first_open_edge_of_its_list_and_its_lists_converge():
             continue
         solved = policy.lists(obs)
         assert solved.converged and solved.rounds < policy.max_it
+        if node not in solved.lists:
+            continue  # outside the budget window: no list is solved there
         listed = solved.lists[node]
         first_open = next(int(e) for e in listed if knowledge.state[e] == OPEN)
         assert policy.decide(obs) == first_open

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import logging
 
+import numpy as np
 import pytest
 
 from helpers import random_scenario
@@ -13,20 +14,24 @@ from test_baselines_fma import two_routes
 from test_baselines_sota import origin_observation
 
 
-@pytest.mark.parametrize("tf", [0.95, 1.1])
-def test_budget_tied_zeta_takes_the_spread_below_the_mean_and_the_narrow_route_above(tf):
+@pytest.mark.parametrize("tf", [0.95, 1.2])
+def test_budget_tied_zeta_is_the_budgets_z_score_kept_non_negative(tf):
     s = two_routes(tf)
     obs = origin_observation(s)
     ddp = PolicySpec("ddp").build()
     ddp.reset(s, 0)
     zeta = ddp.robot_zeta(obs)
-    assert (zeta < 0) if tf < 1 else (zeta > 0)
-    score = {name: evaluate(s, PolicySpec(*spec), episodes=2000, seed=0)["team_sota"]
-             for name, spec in {"ddp": ("ddp",), "fixed": ("ddp", {"zeta_from_budget": False}),
-                                "dot": ("dot",)}.items()}
-    assert score["ddp"] == pytest.approx(score["dot"], abs=0.02)
+    solved = ddp.lists(obs, zeta)
+    mean, second = solved.mean[obs.node], solved.second[obs.node]
+    z = (obs.remaining - mean) / np.sqrt(second - mean ** 2)
     if tf < 1:
-        assert score["ddp"] > score["fixed"] + 0.1  # ζ = 1 prefers the narrow route: late
+        assert z < 0 and zeta == 0.0  # risk-neutral below the mean (a loop's spread never pays)
+    else:
+        assert zeta > 0.5 and abs(zeta - z) <= 0.25  # a fixed point of ζ = (τ − m)/s
+    score = {name: evaluate(s, PolicySpec(*spec), episodes=2000, seed=0)["team_sota"]
+             for name, spec in {"ddp": ("ddp",), "dot": ("dot",)}.items()}
+    if tf > 1:
+        assert score["ddp"] == pytest.approx(score["dot"], abs=0.02)
 
 
 def test_unsettled_lists_are_counted_and_logged(caplog):

@@ -15,11 +15,14 @@ or MaxIt rounds. Known edge states enter as p ∈ {0, 1}: the lists are re-solve
 
 ζ is **tied to the budget** (``zeta_from_budget``, default True): the mean–std score is the
 normal-approximation quantile, and the route maximising P(C ≤ τ) ≈ Φ((τ − m)/s) is the one
-minimising m + ζ·s at ζ = (τ − m)/s of that route itself (the budget's z-score; negative at
-tf < 1, where spread helps). So at a robot's decision ζ is found by fixed-point iteration
-ζ ← (τ − E[C_i])/std(C_i) under the lists solved with ζ (from ζ = ``zeta``, at most 4 steps,
-ζ clipped to [−3, 3] and rounded to 0.25 so lists are shared across episodes), and re-found
-when the knowledge changes. ``--set zeta_from_budget=false`` keeps the fixed ``zeta`` (1).
+minimising m + ζ·s at ζ = (τ − m)/s of that route itself (the budget's z-score). So at a
+robot's decision ζ is found by fixed-point iteration ζ ← (τ − E[C_i])/std(C_i) under the lists
+solved with ζ (from ζ = ``zeta``, at most 4 steps, rounded to 0.25 so lists are shared across
+episodes), and re-found when the knowledge changes. ζ is kept in [0, 3]: below the mean the
+z-score is negative, and with ζ < 0 the score rewards spread, which a loop adds — on Winnipeg
+the lists then cycle and the robots wander until the time bound (measured: J 0.00 against
+0.44 at ζ = 1), so a budget at or below the mean gets the risk-neutral ζ = 0.
+``--set zeta_from_budget=false`` keeps the fixed ``zeta`` (1).
 
 Other choices of ours (BASELINES.md leaves them open): P = 2 × the largest finite LET cost-to-go
 to D on the known graph (a stranded robot costs more than any route); initial moments from the
@@ -35,6 +38,8 @@ import logging
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.sparse as sp
+from scipy.sparse.csgraph import dijkstra
 
 from marvel_sumo.engine.knowledge import CLOSED, OPEN, Knowledge
 from marvel_sumo.engine.observation import Observation
@@ -46,7 +51,7 @@ from marvel_sumo.scenario.model import Scenario
 
 _LOG = logging.getLogger(__name__)
 _ZETA_STEP = 0.25
-_ZETA_LIMIT = 3.0
+_ZETA_RANGE = (0.0, 3.0)
 _ZETA_ROUNDS = 4
 
 
@@ -62,14 +67,17 @@ class DecisionLists:
 
 
 def solve_lists(scenario: Scenario, destination: int, knowledge: Knowledge, distance: np.ndarray,
-                zeta: float, theta: float, max_it: int) -> DecisionLists:
-    """Iterate list sorting and moment evaluation (module docstring) for one destination."""
+                zeta: float, theta: float, max_it: int, window: np.ndarray | None = None
+                ) -> DecisionLists:
+    """Iterate list sorting and moment evaluation (module docstring) for one destination;
+    with ``window`` (an edge mask) only the lists of those edges are solved."""
     net = scenario.network
     m = scenario.travel_time.raw_moments(scenario.mu, scenario.sigma, 2)
     c1, c2 = m[1], m[2]
     p = np.where(knowledge.state == OPEN, 1.0,
                  np.where(knowledge.state == CLOSED, 0.0, scenario.p))
-    edges = np.flatnonzero(usable_edges(net, destination, knowledge.closed))
+    usable = usable_edges(net, destination, knowledge.closed)
+    edges = np.flatnonzero(usable if window is None else usable & window)
     penalty = dead_end_penalty(distance)
     mean = np.where(np.isfinite(distance), distance, penalty)
     second = mean ** 2
@@ -112,6 +120,20 @@ def solve_lists(scenario: Scenario, destination: int, knowledge: Knowledge, dist
     return DecisionLists(lists, mean, second, rounds, converged)
 
 
+def budget_window(scenario: Scenario, destination: int, origins: tuple[int, ...],
+                  budget: float) -> np.ndarray:
+    """Edges a robot leaving one of ``origins`` can take and still reach D within ``budget`` at
+    the cost floor (floor·μ per link): the lists elsewhere never matter to an on-time arrival."""
+    net = scenario.network
+    weight = scenario.cost.floor * scenario.mu
+    to_goal, _ = scenario.reverse_graph.cost_to_go(weight, destination)
+    usable = net.through_edge | np.isin(net.tail, origins)
+    graph = sp.csr_matrix((weight[usable], (net.tail[usable], net.head[usable])),
+                          shape=(net.num_nodes, net.num_nodes))
+    from_start = dijkstra(graph, directed=True, indices=list(origins), min_only=True)
+    return from_start[net.tail] + weight + to_goal[net.head] <= budget * (1 + 1e-9)
+
+
 def _grouped_exclusive_cumprod(values: np.ndarray, group_start: np.ndarray) -> np.ndarray:
     """Per entry, the product of the earlier entries of its group (1 for a group's first)."""
     is_zero = values <= 0
@@ -133,6 +155,7 @@ class DDP:
     name: str = field(default="ddp", init=False)
     unsettled: int = field(default=0, init=False)
     solves: int = field(default=0, init=False)
+    loops_broken: int = field(default=0, init=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
     _solved: LRU | None = field(default=None, init=False, repr=False)
     _scenario: Scenario | None = field(default=None, init=False, repr=False)
@@ -143,6 +166,7 @@ class DDP:
             m = scenario.travel_time.raw_moments(scenario.mu, scenario.sigma, 2)
             self._c1, self._c2 = m[1], m[2]
             self._warned = False
+            self._windows: dict[tuple, np.ndarray] = {}
         self._scenario = scenario
         self._let = same_scenario_cache(self._let, scenario, scenario.mu)
         self._zeta: dict[tuple, float] = {}
@@ -155,12 +179,27 @@ class DDP:
             zeta = self.robot_zeta(obs)
         table = self._let.table(obs.destination, ("closed", k.closed_key),
                                 k.closed if k.closed_key else None)
-        return self._solved.get((obs.destination, k.revealed_key, zeta),
-                                lambda: self._solve(obs, k, table, zeta))
+        window = self._window(obs)
+        revealed = tuple(pair for pair in k.revealed_key if window[pair[0]])
+        return self._solved.get((obs.destination, revealed, zeta),
+                                lambda: self._solve(obs, k, table, zeta, window))
 
-    def _solve(self, obs: Observation, k, table: np.ndarray, zeta: float) -> DecisionLists:
+    def _window(self, obs: Observation) -> np.ndarray:
+        """`budget_window` of the robots heading to this destination (cached per team)."""
+        robots = [r for r in obs.scenario.robots if r.destination == obs.destination]
+        origins = tuple(sorted({r.origin for r in robots}))
+        budget = max(r.budget for r in robots)
+        key = (obs.destination, origins, budget)
+        found = self._windows.get(key)
+        if found is None:
+            found = self._windows[key] = budget_window(obs.scenario, obs.destination, origins,
+                                                       budget)
+        return found
+
+    def _solve(self, obs: Observation, k, table: np.ndarray, zeta: float,
+               window: np.ndarray) -> DecisionLists:
         solved = solve_lists(obs.scenario, obs.destination, k, table, zeta, self.theta,
-                             self.max_it)
+                             self.max_it, window)
         self.solves += 1
         if not solved.converged:
             self.unsettled += 1
@@ -186,8 +225,7 @@ class DDP:
             mean = solved.mean[obs.node]
             std = np.sqrt(max(solved.second[obs.node] - mean ** 2, 0.0))
             z = (obs.remaining - mean) / std if std > 0 else float(self.zeta)
-            z = float(np.clip(np.round(z / _ZETA_STEP) * _ZETA_STEP, -_ZETA_LIMIT,
-                              _ZETA_LIMIT)) + 0.0  # no -0.0 key
+            z = float(np.clip(np.round(z / _ZETA_STEP) * _ZETA_STEP, *_ZETA_RANGE)) + 0.0
             if z in seen:
                 zeta = z
                 break
@@ -196,7 +234,11 @@ class DDP:
         return zeta
 
     def decide(self, obs: Observation) -> int:
-        """The first open edge of the node's list (at an origin zone: the best-scored choice)."""
+        """The first open edge of the node's list (at an origin zone: the best-scored choice).
+
+        Guard: lists that did not settle (or, with ζ < 0, lists where the spread of a loop pays)
+        can cycle; the first listed open edge whose head the robot has not visited is taken
+        instead, and each such step is counted in ``loops_broken``."""
         choices = obs.choices
         if len(choices) == 1:
             return int(choices[0])
@@ -205,7 +247,10 @@ class DDP:
         if listed is not None:
             open_listed = listed[np.isin(listed, choices)]
             if len(open_listed):
-                return int(open_listed[0])
+                fresh = open_listed[~np.isin(obs.scenario.network.head[open_listed], obs.path)]
+                if len(fresh) and fresh[0] != open_listed[0]:
+                    self.loops_broken += 1
+                return int(fresh[0] if len(fresh) else open_listed[0])
         head = obs.scenario.network.head[choices]
         var = np.maximum(self._c2[choices] - self._c1[choices] ** 2 + solved.second[head] -
                          solved.mean[head] ** 2, 0.0)

@@ -35,6 +35,7 @@ Unlike the authors' run, the p_e are the scenario's, not all 1.
 from __future__ import annotations
 
 import itertools
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -209,17 +210,23 @@ class RaoSearch:
         return False
 
     def _value(self, action: AndNode) -> None:
-        p = np.array([q for q, _ in action.outcomes])
-        f = np.array([child.f for _, child in action.outcomes])
-        fail = np.array([child.fail for _, child in action.outcomes])
-        action.fail = float(min(1.0, p @ fail))
-        arrive = f > -np.inf
-        if arrive.any():
-            action.q = float(self.ce[action.edge]) + float(
-                logsumexp(self.omega * f[arrive], b=p[arrive])) / self.omega
-        else:
-            action.q = -np.inf
-        action.solved = all(child.solved for _, child in action.outcomes)
+        """Back the outcomes up into the action (plain Python: outcome lists are short, and
+        scipy's logsumexp costs more per call than the whole sum here)."""
+        fail, top, solved = 0.0, -math.inf, True
+        for prob, child in action.outcomes:
+            fail += prob * child.fail
+            if child.f > top:
+                top = child.f
+            solved = solved and child.solved
+        action.fail = min(1.0, fail)
+        action.solved = solved
+        if top == -math.inf:
+            action.q = -math.inf
+            return
+        omega = self.omega
+        total = sum(prob * math.exp(omega * (child.f - top)) for prob, child in action.outcomes
+                    if child.f > -math.inf)
+        action.q = float(self.ce[action.edge]) + top + math.log(total) / omega
 
     def _choose(self, belief: OrNode) -> None:
         if not belief.actions:
