@@ -96,6 +96,19 @@ def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
     mu, sigma = scenario.mu[edges], scenario.sigma[edges]
     p_links = None if p is None else p[edges]
     uncertain = p_links is not None and bool(((p_links > 0) & (p_links < 1)).any())
+    if uncertain:
+        # the tail groups holding an unknown link, padded to (groups × out-degree)
+        ends = np.r_[starts[1:], len(edges)]
+        group_of = np.repeat(np.arange(len(starts)), ends - starts)
+        u_groups = np.unique(group_of[(p_links > 0) & (p_links < 1)])
+        degree = int((ends - starts)[u_groups].max())
+        slot = starts[u_groups][:, None] + np.arange(degree)[None, :]
+        in_group = slot < ends[u_groups][:, None]
+        slot = np.where(in_group, slot, 0)
+        u_row = np.full(len(nodes), -1)
+        u_row[tail_rows[u_groups]] = np.arange(len(u_groups))
+        to_u = np.flatnonzero(u_row[head] >= 0)  # links whose head decides among unknown links
+        u_width = len(u_groups) * width
     decay = (1.0 - alpha) ** np.arange(block - 1, -1, -1)
     done = 0
     while done < iterations:
@@ -104,21 +117,20 @@ def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
                                              rng.random((b, len(edges))))
         bins = np.rint(cost / grid.delta).astype(np.int64)
         column = np.maximum(r[None, None, :] - bins[:, :, None] + 1, 0)
+        value = np.zeros((len(nodes), width))
+        value[tail_rows, 1:] = np.maximum.reduceat(
+            q if p_links is None else np.where(p_links[:, None] > 0, q, 0.0), starts, axis=0)
+        value[goal, 1:] = 1.0
+        target = value.ravel()[head[None, :, None] * width + column]
         if uncertain:
-            # one closure draw per iteration: the out-links of j that are open on arrival
-            is_open = rng.random((b, len(edges))) < p_links[None, :]
-            value = np.zeros((b, len(nodes), width))
-            value[:, tail_rows, 1:] = np.maximum.reduceat(
-                np.where(is_open[:, :, None], q[None, :, :], 0.0), starts, axis=1)
-            value[:, goal, 1:] = 1.0
-            sample = np.arange(b)[:, None, None] * (len(nodes) * width)
-            target = value.ravel()[sample + head[None, :, None] * width + column]
-        else:
-            value = np.zeros((len(nodes), width))
-            value[tail_rows, 1:] = np.maximum.reduceat(
-                q if p_links is None else np.where(p_links[:, None] > 0, q, 0.0), starts, axis=0)
-            value[goal, 1:] = 1.0
-            target = value.ravel()[head[None, :, None] * width + column]
+            # one closure draw per iteration: at a head with unknown out-links the max runs
+            # over the links open in that draw only
+            is_open = (rng.random((b, len(edges))) < p_links[None, :])[:, slot] & in_group
+            u_value = np.zeros((b, len(u_groups), width))
+            u_value[:, :, 1:] = np.where(is_open[..., None], q[slot][None], 0.0).max(axis=2)
+            sample = np.arange(b)[:, None, None] * u_width
+            target[:, to_u, :] = u_value.ravel()[
+                sample + u_row[head[to_u]][None, :, None] * width + column[:, to_u, :]]
         weights = alpha * decay[-b:]
         q = (1.0 - alpha) ** b * q + np.tensordot(weights, target, axes=(0, 0))
         done += b
@@ -183,10 +195,15 @@ class PQL:
             p = None
             key = (obs.destination, obs.node, horizon, k.closed_key)
             if self.p_aware:
-                p = np.where(k.state == OPEN, 1.0, np.where(k.state == CLOSED, 0.0,
-                                                            obs.scenario.p))
+                # openings at nodes the robot has visited keep their prior p (no revisit is
+                # planned; Q of a node's own links does not depend on their p), so one table
+                # serves every episode that reaches this node knowing the same ahead of it
+                net = obs.scenario.network
+                ahead = ~np.isin(net.tail, obs.path)
+                p = np.where((k.state == OPEN) & ahead, 1.0,
+                             np.where(k.state == CLOSED, 0.0, obs.scenario.p))
                 key += tuple(int(e) for e in links if k.state[e] == OPEN and
-                             obs.scenario.p[e] < 1.0)
+                             obs.scenario.p[e] < 1.0 and ahead[e])
             rng = np.random.default_rng([self.seed, obs.destination, obs.node, *k.closed_key,
                                          *key[4:]])
             table = self._tables.get(key, lambda: train_q(
