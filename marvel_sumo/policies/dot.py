@@ -21,7 +21,8 @@ way from the current node only when a closure on the rest of the path is reveale
 Grid: δ = max(0.01, T_max/500) — the paper's 0.01 time units where that stays under 500 bins,
 budget-relative otherwise (:mod:`marvel_sumo.policies.time_grid`): illustrative δ = 0.01,
 SiouxFalls ≈ 0.09 (budgets ≈ 40 in 0.01 h), Winnipeg ≈ 0.03. A table is |V|·(L + 1) float32
-values: 0.05 MB on SiouxFalls, 4 MB on Winnipeg; at most ``cache_tables`` are kept.
+values: 0.05 MB on SiouxFalls, 4 MB on Winnipeg; at most ``cache_tables`` are kept (p-blind), or
+as many as fit in ``cache_mb`` (p-aware, which keys tables by node and knowledge ahead).
 """
 
 from __future__ import annotations
@@ -51,6 +52,7 @@ class DOT:
     max_bins: int = 500
     cache_tables: int = 32
     p_aware: bool = True
+    cache_mb: float = 256.0
     name: str = field(default="dot", init=False)
     _tables: SotaTables | None = field(default=None, init=False, repr=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
@@ -63,7 +65,11 @@ class DOT:
                 old.costs.max_bin < max(h for h, _ in self._horizon.values()) or \
                 old.p_aware != self.p_aware or old.scenario.p is not scenario.p:
             costs = BinnedCosts(scenario, grid, max(h for h, _ in self._horizon.values()))
-            self._tables = SotaTables(scenario, costs, self.cache_tables, self.p_aware)
+            table_mb = scenario.network.num_nodes * (costs.max_bin + 1) * 4 / 2 ** 20
+            capacity = self.cache_tables
+            if self.p_aware:  # one table per (node, bins, knowledge ahead): keep many
+                capacity = max(capacity, int(self.cache_mb / max(table_mb, 1e-6)))
+            self._tables = SotaTables(scenario, costs, capacity, self.p_aware)
         self._grid = grid
         self._let = same_scenario_cache(self._let, scenario, scenario.mu)
         self._current: dict[int, AwarePlan] = {}

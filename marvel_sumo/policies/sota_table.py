@@ -66,10 +66,15 @@ class SotaTable:
         """Σ_k q_e[k]·J[head, r − k]: the on-time probability of taking ``edge`` with r bins left."""
         if r < 0:
             return 0.0
+        r = min(r, self.horizon)
         k, q = costs.of(edge)
-        left = r - k
-        ok = left >= 0
-        return float(q[ok] @ self.value[head, np.minimum(left[ok], self.horizon)])
+        if not len(k) or k[0] > r:
+            return 0.0
+        # k is a run of consecutive bins lo..hi: J[head, r − k] is a reversed slice of the row
+        lo = int(k[0])
+        count = min(len(k), r - lo + 1)
+        row = self.value[head, r - lo - count + 1:r - lo + 1]
+        return float(q[:count] @ row[::-1])
 
 
 def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon: int,
@@ -312,7 +317,14 @@ class AwarePlan:
 
     def still_valid(self, scenario: Scenario, knowledge: Knowledge, visited: set[int]) -> bool:
         """True when nothing revealed since changes what the table relies on."""
-        return set(relied_on(scenario, self.window, knowledge, visited)) <= set(self.key)
+        if knowledge.revealed_key is self._checked:
+            return True
+        valid = set(relied_on(scenario, self.window, knowledge, visited)) <= set(self.key)
+        if valid:  # the same knowledge object's key only changes on a reveal
+            object.__setattr__(self, "_checked", knowledge.revealed_key)
+        return valid
+
+    _checked: tuple | None = None
 
 
 def relied_on(scenario: Scenario, window: np.ndarray, knowledge: Knowledge,
