@@ -18,7 +18,8 @@ normal-approximation quantile, and the route maximising P(C ≤ τ) ≈ Φ((τ �
 minimising m + ζ·s at ζ = (τ − m)/s of that route itself (the budget's z-score). So at a
 robot's decision ζ is found by fixed-point iteration ζ ← (τ − E[C_i])/std(C_i) under the lists
 solved with ζ (from ζ = ``zeta``, at most 4 steps, rounded to 0.25 so lists are shared across
-episodes), and re-found when the knowledge changes. ζ is kept in [0, 3]: below the mean the
+episodes), once per robot and episode, at its first decision (its budget at its origin: the
+robot's risk attitude; re-finding it at every reveal would cost four list solves per reveal). ζ is kept in [0, 3]: below the mean the
 z-score is negative, and with ζ < 0 the score rewards spread, which a loop adds — on Winnipeg
 the lists then cycle and the robots wander until the time bound (measured: J 0.00 against
 0.44 at ζ = 1), so a budget at or below the mean gets the risk-neutral ζ = 0.
@@ -47,6 +48,7 @@ from marvel_sumo.policies.base import register
 from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.policies.routing_tree import dead_end_penalty, usable_edges
+from marvel_sumo.policies.sota_table import relied_on
 from marvel_sumo.scenario.model import Scenario
 
 _LOG = logging.getLogger(__name__)
@@ -67,15 +69,17 @@ class DecisionLists:
 
 
 def solve_lists(scenario: Scenario, destination: int, knowledge: Knowledge, distance: np.ndarray,
-                zeta: float, theta: float, max_it: int, window: np.ndarray | None = None
-                ) -> DecisionLists:
+                zeta: float, theta: float, max_it: int, window: np.ndarray | None = None,
+                p: np.ndarray | None = None) -> DecisionLists:
     """Iterate list sorting and moment evaluation (module docstring) for one destination;
-    with ``window`` (an edge mask) only the lists of those edges are solved."""
+    with ``window`` (an edge mask) only the lists of those edges are solved; ``p`` overrides
+    the open probabilities the knowledge gives."""
     net = scenario.network
     m = scenario.travel_time.raw_moments(scenario.mu, scenario.sigma, 2)
     c1, c2 = m[1], m[2]
-    p = np.where(knowledge.state == OPEN, 1.0,
-                 np.where(knowledge.state == CLOSED, 0.0, scenario.p))
+    if p is None:
+        p = np.where(knowledge.state == OPEN, 1.0,
+                     np.where(knowledge.state == CLOSED, 0.0, scenario.p))
     usable = usable_edges(net, destination, knowledge.closed)
     edges = np.flatnonzero(usable if window is None else usable & window)
     penalty = dead_end_penalty(distance)
@@ -180,9 +184,12 @@ class DDP:
         table = self._let.table(obs.destination, ("closed", k.closed_key),
                                 k.closed if k.closed_key else None)
         window = self._window(obs)
-        revealed = tuple(pair for pair in k.revealed_key if window[pair[0]])
+        # what the lists rely on: closures in the window, and openings at nodes not yet visited
+        # (an opening behind the robot keeps its prior p: its list there is never used again
+        # unless it turns back, and one solve then serves every episode knowing the same ahead)
+        revealed = relied_on(obs.scenario, window, k, set(obs.path))
         return self._solved.get((obs.destination, revealed, zeta),
-                                lambda: self._solve(obs, k, table, zeta, window))
+                                lambda: self._solve(obs, k, table, zeta, window, revealed))
 
     def _window(self, obs: Observation) -> np.ndarray:
         """`budget_window` of the robots heading to this destination (cached per team)."""
@@ -197,9 +204,13 @@ class DDP:
         return found
 
     def _solve(self, obs: Observation, k, table: np.ndarray, zeta: float,
-               window: np.ndarray) -> DecisionLists:
+               window: np.ndarray, revealed: tuple) -> DecisionLists:
+        p = obs.scenario.p.copy()
+        p[k.closed] = 0.0
+        for edge, known in revealed:
+            p[edge] = 1.0 if known == OPEN else 0.0
         solved = solve_lists(obs.scenario, obs.destination, k, table, zeta, self.theta,
-                             self.max_it, window)
+                             self.max_it, window, p)
         self.solves += 1
         if not solved.converged:
             self.unsettled += 1
@@ -214,7 +225,7 @@ class DDP:
         """ζ for this robot now: the fixed ``zeta``, or the budget's z-score fixed point."""
         if not self.zeta_from_budget:
             return float(self.zeta)
-        key = (obs.robot, obs.knowledge.revealed_key)
+        key = obs.robot
         found = self._zeta.get(key)
         if found is not None:
             return found
