@@ -47,12 +47,19 @@ class ScenarioCopies:
         self.copies, self.nodes = copies, n
 
     def distances(self, weight: np.ndarray, destination: int) -> np.ndarray:
-        """Shortest time to ``destination`` from every node in every copy: shape ``(N, |V|)``."""
+        """Shortest time to ``destination`` from every node in every copy: shape ``(N, |V|)``.
+
+        ``weight`` may hold fewer rows than there are copies: the first ``len(weight)`` copies
+        are used (the copies are disjoint, so a subset gives the same distances)."""
+        m = len(weight)
+        slots = len(self.slot_edge)
         data = weight[:, self.slot_edge].ravel()
-        graph = sp.csr_matrix((data, self.indices, self.indptr), shape=self.shape)
-        sources = destination + self.nodes * np.arange(self.copies)
+        graph = sp.csr_matrix((data, self.indices[:m * slots],
+                               self.indptr[:m * self.nodes + 1]),
+                              shape=(m * self.nodes, m * self.nodes))
+        sources = destination + self.nodes * np.arange(m)
         return dijkstra(graph, directed=True, indices=sources, min_only=True).reshape(
-            self.copies, self.nodes)
+            m, self.nodes)
 
 
 @register("hop", "hindsight optimisation: sampled scenarios consistent with the knowledge")
@@ -73,6 +80,7 @@ class HOP:
         self._cost = scenario.travel_time.quantile(scenario.mu[None, :], scenario.sigma[None, :],
                                                    rng.random((n, edges)))
         self._distance: dict[tuple, np.ndarray] = {}
+        self._last: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     def distances(self, obs: Observation) -> np.ndarray:
         """(N, |V|) realised shortest times to the robot's destination in each scenario."""
@@ -83,8 +91,17 @@ class HOP:
             state = k.state
             is_open = np.where(state == OPEN, True,
                                np.where(state == CLOSED, False, self._open_draw))
-            weight = np.where(is_open, self._cost, np.inf)
-            found = self._copies.distances(weight, obs.destination)
+            last = self._last.get(obs.destination)
+            if last is None:
+                changed = np.arange(self.samples)
+                found = np.empty((self.samples, obs.scenario.network.num_nodes))
+            else:  # only the scenarios whose open states the reveals changed are re-solved
+                changed = np.flatnonzero((is_open != last[0]).any(axis=1))
+                found = last[1].copy()
+            if len(changed):
+                weight = np.where(is_open[changed], self._cost[changed], np.inf)
+                found[changed] = self._copies.distances(weight, obs.destination)
+            self._last[obs.destination] = (is_open, found)
             self._distance[key] = found
         return found
 
