@@ -68,19 +68,28 @@ def table(before: Path, after: Path) -> None:
     a, b = dict(np.load(before)), dict(np.load(after))
     names = sorted({k.split("|")[0] for k in b if not k.endswith("|s")},
                    key=lambda s: (not s.startswith("illustrative"), s))
-    print("| scenario | method | n | before | after | after − before [95 %] |")
-    print("|---|---|---|---|---|---|")
+    print("| scenario | method | n | before | after | after − before [95 %] | "
+          "after − let [95 %] |")
+    print("|---|---|---|---|---|---|---|")
     for name in names:
+        let = b.get(f"{name}|let")
         for method in METHODS:
             key = f"{name}|{method}"
             if key not in a or key not in b:
                 continue
             n = min(len(a[key]), len(b[key]))
-            d = b[key][:n] - a[key][:n]
-            half = 1.96 * d.std(ddof=1) / math.sqrt(n) if n > 1 else float("inf")
-            mark = "=" if abs(d.mean()) <= half else ("+" if d.mean() > 0 else "−")
+            versus = paired(b[key], let) if let is not None and method != "let" else ""
             print(f"| {name} | {method} | {n} | {a[key][:n].mean():.4f} | "
-                  f"{b[key][:n].mean():.4f} | {d.mean():+.4f} ± {half:.4f} {mark} |")
+                  f"{b[key][:n].mean():.4f} | {paired(b[key], a[key])} | {versus} |")
+
+
+def paired(x: np.ndarray, y: np.ndarray) -> str:
+    """mean(x − y) ± the 95 % half-width over the episodes both hold; "=" marks a tie."""
+    n = min(len(x), len(y))
+    d = x[:n] - y[:n]
+    half = 1.96 * d.std(ddof=1) / math.sqrt(n) if n > 1 else float("inf")
+    mark = "=" if abs(d.mean()) <= half else ("+" if d.mean() > 0 else "−")
+    return f"{d.mean():+.4f} ± {half:.4f} {mark}"
 
 
 def main() -> None:
