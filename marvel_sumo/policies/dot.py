@@ -3,8 +3,16 @@
 ``dot``: the adaptive policy. At node i with τ left (r = ⌊τ/δ⌋ bins), take the open out-edge
 maximising Σ_k q_e[k]·J[j, r − k] (see :mod:`marvel_sumo.policies.sota_table`); the table of the
 robot's destination serves every robot heading there and is re-solved only when a revealed
-closure changes it. Ties, and hopeless states (every value 0, e.g. already late), go to the least
+state changes it. Ties, and hopeless states (every value 0, e.g. already late), go to the least
 expected time.
+
+``p_aware`` (default True): J is the expected best open out-edge of a node whose unknown
+out-edges are revealed on arrival (the p_e of the scenario; exact for one robot without
+revisits). ``--set p_aware=false`` is the paper's DOT, where unknown edges count as open.
+A p-aware table is solved from the robot's node for its remaining bins (rounded up to an eighth
+of the horizon, so tables are shared across episodes), on the states it can still reach in
+time, and kept while no revealed state it relies on changes
+(:func:`marvel_sumo.policies.sota_table.relied_on`): a teammate's reveal ahead, or a closure.
 
 ``dot-path``: the paper's fixed-path form. At the origin, follow the policy U from (O, r) with
 each link's *mean* cost (r ← r − round(E[c_e]/δ)) to get a path, then drive it; re-plan the same
@@ -13,7 +21,8 @@ way from the current node only when a closure on the rest of the path is reveale
 Grid: δ = max(0.01, T_max/500) — the paper's 0.01 time units where that stays under 500 bins,
 budget-relative otherwise (:mod:`marvel_sumo.policies.time_grid`): illustrative δ = 0.01,
 SiouxFalls ≈ 0.09 (budgets ≈ 40 in 0.01 h), Winnipeg ≈ 0.03. A table is |V|·(L + 1) float32
-values: 0.05 MB on SiouxFalls, 4 MB on Winnipeg; at most ``cache_tables`` are kept.
+values: 0.05 MB on SiouxFalls, 4 MB on Winnipeg; at most ``cache_tables`` are kept (p-blind), or
+as many as fit in ``cache_mb`` (p-aware, which keys tables by node and knowledge ahead).
 """
 
 from __future__ import annotations
@@ -28,11 +37,12 @@ from marvel_sumo.policies.base import register
 from marvel_sumo.policies.let import optimistic_table
 from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
-from marvel_sumo.policies.sota_table import SotaTable, SotaTables
+from marvel_sumo.policies.sota_table import AwarePlan, SotaTable, SotaTables
 from marvel_sumo.policies.time_grid import BinnedCosts, TimeGrid, horizons
 from marvel_sumo.scenario.model import Scenario
 
 _TIE = 1e-12
+_HORIZON_STEPS = 8  # p-aware tables are solved for the remaining bins rounded up to H/8
 
 
 @register("dot", "DOT: exact SOTA dynamic program on a time grid, adaptive, re-solved on closure")
@@ -41,6 +51,8 @@ class DOT:
     delta: float = 0.01
     max_bins: int = 500
     cache_tables: int = 32
+    p_aware: bool = True
+    cache_mb: float = 256.0
     name: str = field(default="dot", init=False)
     _tables: SotaTables | None = field(default=None, init=False, repr=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
@@ -50,15 +62,32 @@ class DOT:
         self._horizon = horizons(scenario, grid)
         old = self._tables
         if old is None or not same_costs(old.scenario, scenario) or old.costs.grid != grid or \
-                old.costs.max_bin < max(h for h, _ in self._horizon.values()):
+                old.costs.max_bin < max(h for h, _ in self._horizon.values()) or \
+                old.p_aware != self.p_aware or old.scenario.p is not scenario.p:
             costs = BinnedCosts(scenario, grid, max(h for h, _ in self._horizon.values()))
-            self._tables = SotaTables(scenario, costs, self.cache_tables)
+            table_mb = scenario.network.num_nodes * (costs.max_bin + 1) * 4 / 2 ** 20
+            capacity = self.cache_tables
+            if self.p_aware:  # one table per (node, bins, knowledge ahead): keep many
+                capacity = max(capacity, int(self.cache_mb / max(table_mb, 1e-6)))
+            self._tables = SotaTables(scenario, costs, capacity, self.p_aware)
         self._grid = grid
         self._let = same_scenario_cache(self._let, scenario, scenario.mu)
+        self._current: dict[int, AwarePlan] = {}
 
     def table(self, obs: Observation) -> SotaTable:
         horizon, origins = self._horizon[obs.destination]
-        return self._tables.get(obs.destination, horizon, origins, obs.knowledge)
+        if not self.p_aware:
+            return self._tables.get(obs.destination, horizon, origins, obs.knowledge)
+        visited = set(obs.path)
+        plan = self._current.get(obs.robot)
+        if plan is not None and plan.still_valid(obs.scenario, obs.knowledge, visited):
+            return plan.table
+        step = max(1, horizon // _HORIZON_STEPS)
+        r = self._grid.bins(obs.remaining)
+        bins = min(horizon, step * max(1, -(-(r + 1) // step)))
+        plan = self._tables.aware(obs.destination, bins, obs.node, obs.knowledge, visited)
+        self._current[obs.robot] = plan
+        return plan.table
 
     def edge_values(self, obs: Observation, edges: np.ndarray, r: int) -> np.ndarray:
         """The on-time probability of each of ``edges`` (out-edges of ``obs.node``) with r bins."""
@@ -100,7 +129,8 @@ class DOTPath(DOT):
         closed = obs.knowledge.closed
         if not path or int(path[0]) not in obs.choices or closed[path].any():
             r = self._grid.bins(obs.remaining)
-            key = (obs.node, obs.destination, r, obs.knowledge.closed_key)
+            k = obs.knowledge
+            key = (obs.node, obs.destination, r, k.revealed_key if self.p_aware else k.closed_key)
             path = list(self._plans.get(key, lambda: self._plan(obs, r)))
         self._following[obs.robot] = path[1:]
         return int(path[0])

@@ -5,7 +5,17 @@ optimally (the remaining-budget form of the DOT recursion: it does not depend on
 budget, so one table serves every robot heading to D):
 
     J[D, r] = 1 (r ≥ 0),  J[·, r < 0] = 0,
-    J[i, r] = max_{e = (i, j)} Σ_k q_e[k] · J[j, r − k].
+    J[i, r] = max_{e = (i, j)} Σ_k q_e[k] · J[j, r − k]            (p-blind, the paper's DOT),
+
+or, **p-aware** (the default of ``dot``), with the out-edges of j revealed on arrival at j: J is
+the expected best *open* edge. With the values v_e = Σ_k q_e[k]·J[head(e), r − k] of i's
+out-edges in decreasing order v_(1) ≥ v_(2) ≥ ... and their open probabilities p_(k)
+(known states are p ∈ {0, 1}),
+
+    J[i, r] = Σ_k v_(k) · p_(k) · Π_{l<k} (1 − p_(l)),
+
+which is exact for one robot when no node is revisited (a revisit would find its out-edges
+known; the recursion forgets that) and reduces to the max when every p is 0 or 1.
 
 Layers are filled in increasing r (DOT's decreasing order of elapsed time); a layer is one gather
 over the flat (edge, bin) entries plus a grouped max, so a table costs O(nnz·L) time and O(|V|·L)
@@ -13,8 +23,8 @@ memory. Links with zero-bin mass (costs under δ/2) couple a layer to itself; th
 iterated to its least fixed point. Edges that cannot reach D within L bins even at their cost
 floor are pruned first.
 
-The known graph: the zone rule (no path through a zone), blocked (known-closed) edges removed,
-unknown uncertain edges treated as open.
+The known graph: the zone rule (no path through a zone), blocked (known-closed) edges removed;
+unknown uncertain edges are open (p-blind) or open with p_e (p-aware).
 """
 
 from __future__ import annotations
@@ -25,12 +35,13 @@ import numpy as np
 import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
-from marvel_sumo.engine.knowledge import Knowledge
+from marvel_sumo.engine.knowledge import OPEN, Knowledge
 from marvel_sumo.policies.lru import LRU
 from marvel_sumo.policies.time_grid import BinnedCosts
 from marvel_sumo.scenario.model import Scenario
 
 _FIXPOINT_TOL = 1e-13
+_AWARE_FIXPOINT_TOL = 1e-6
 
 
 @dataclass(frozen=True)
@@ -41,6 +52,7 @@ class SotaTable:
     destination: int
     value: np.ndarray
     used: np.ndarray
+    kept: np.ndarray | None = None  # the edges the solve window kept (None: not recorded)
 
     @property
     def horizon(self) -> int:
@@ -54,15 +66,24 @@ class SotaTable:
         """Σ_k q_e[k]·J[head, r − k]: the on-time probability of taking ``edge`` with r bins left."""
         if r < 0:
             return 0.0
+        r = min(r, self.horizon)
         k, q = costs.of(edge)
-        left = r - k
-        ok = left >= 0
-        return float(q[ok] @ self.value[head, np.minimum(left[ok], self.horizon)])
+        if not len(k) or k[0] > r:
+            return 0.0
+        # k is a run of consecutive bins lo..hi: J[head, r − k] is a reversed slice of the row
+        lo = int(k[0])
+        count = min(len(k), r - lo + 1)
+        row = self.value[head, r - lo - count + 1:r - lo + 1]
+        return float(q[:count] @ row[::-1])
 
 
 def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon: int,
-               blocked: np.ndarray | None = None, origins: tuple[int, ...] = ()) -> SotaTable:
+               blocked: np.ndarray | None = None, origins: tuple[int, ...] = (),
+               p: np.ndarray | None = None) -> SotaTable:
     """Fill J[·, 0..horizon] for ``destination`` with ``blocked`` edges removed.
+
+    ``p`` (per edge, the probability it is open when its tail is reached; None: p-blind) turns
+    the max over out-edges into the expected max of the module docstring.
 
     With ``origins`` (the robots heading to D start there), only the states a robot can occupy
     are solved: node i at r bins left needs r ≤ horizon − ⌊Σ floor·μ/δ⌋ from the nearest origin,
@@ -70,13 +91,8 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
     """
     net = scenario.network
     n_nodes = net.num_nodes
-    to_goal, _ = scenario.reverse_graph.cost_to_go(costs.min_bin.astype(float), destination,
-                                                   blocked)
-    from_start = _floor_bins_from(scenario, costs, origins, blocked)
-    keep = net.through_edge & (net.tail != destination) & \
-        (from_start[net.tail] + costs.min_bin + to_goal[net.head] <= horizon)
-    if blocked is not None:
-        keep &= ~blocked
+    keep, to_goal, from_start = solve_window(scenario, costs, destination, horizon, origins,
+                                             blocked)
     edges = np.flatnonzero(keep)
     edges = edges[np.argsort(net.tail[edges], kind="stable")]
     n = len(edges)
@@ -103,27 +119,85 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
     nodes_at = tails[starts] * width + pad
     group = np.repeat(np.arange(len(starts)), np.diff(np.r_[starts, n]))
     used = np.zeros(n, dtype=bool)
+    node_value = _ExpectedMax(starts, n, None if p is None else p[edges])
+    # the expected max converges geometrically around zero-bin cycles: stop at float32 precision
+    tolerance = _FIXPOINT_TOL if p is None else _AWARE_FIXPOINT_TOL
     for r in range(horizon + 1 if n else 0):
         total = later.backup(flat, r, n)
         if total is None and not same.count(r):
             continue
         total = np.zeros(n) if total is None else total
-        best = np.maximum.reduceat(total, starts)
+        best = node_value(total)
         with_same = total
         for _ in range(n_nodes if same.count(r) else 0):
             flat[nodes_at + r] = best
             with_same = total + same.backup(flat, r, n)
-            again = np.maximum.reduceat(with_same, starts)
+            again = node_value(with_same)
             change = np.abs(again - best).max()
             best = again
-            if change <= _FIXPOINT_TOL:
+            if change <= tolerance:
                 break
         flat[nodes_at + r] = best
         used |= (with_same >= best[group] - 1e-12) & (best[group] > 0)
     used_mask = np.zeros(net.num_edges, dtype=bool)
     used_mask[edges[used]] = True
     value = flat.reshape(n_nodes, width)[:, pad:].astype(np.float32)  # halves the cache
-    return SotaTable(destination=destination, value=value, used=used_mask)
+    return SotaTable(destination=destination, value=value, used=used_mask, kept=keep)
+
+
+def solve_window(scenario: Scenario, costs: BinnedCosts, destination: int, horizon: int,
+                 origins: tuple[int, ...] = (), blocked: np.ndarray | None = None
+                 ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(kept edges, floor bins to D, floor bins from the nearest origin): an edge is kept when a
+    robot leaving one of ``origins`` with ``horizon`` bins can take it and still reach D."""
+    net = scenario.network
+    to_goal, _ = scenario.reverse_graph.cost_to_go(costs.min_bin.astype(float), destination,
+                                                   blocked)
+    from_start = _floor_bins_from(scenario, costs, origins, blocked)
+    keep = net.through_edge & (net.tail != destination) & \
+        (from_start[net.tail] + costs.min_bin + to_goal[net.head] <= horizon)
+    if blocked is not None:
+        keep &= ~blocked
+    return keep, to_goal, from_start
+
+
+class _ExpectedMax:
+    """Per tail group of the kept edges: max of the values (p-blind) or, p-aware, the expected
+    best open edge Σ_k v_(k)·p_(k)·Π_{l<k}(1 − p_(l)); only groups holding an edge with
+    0 < p < 1 need the sort, done at once on a padded (groups × out-degree) matrix."""
+
+    def __init__(self, starts: np.ndarray, n: int, p: np.ndarray | None) -> None:
+        self.starts = starts
+        self.groups = np.zeros(0, dtype=np.int64)
+        if p is None or not len(starts):
+            return
+        ends = np.r_[starts[1:], n]
+        group = np.repeat(np.arange(len(starts)), ends - starts)
+        uncertain = np.unique(group[(p > 0) & (p < 1)])
+        closed = np.unique(group[p <= 0])
+        self.groups = np.union1d(uncertain, closed)
+        if not len(self.groups):
+            return
+        width = int((ends - starts)[self.groups].max())
+        column = np.arange(width)
+        index = starts[self.groups][:, None] + column[None, :]
+        valid = column[None, :] < (ends - starts)[self.groups][:, None]
+        self.index = np.where(valid, index, 0)
+        self.p = np.where(valid, p[self.index], 0.0)
+        self.valid = valid
+        self.row_offset = (np.arange(len(self.groups)) * width)[:, None]
+
+    def __call__(self, values: np.ndarray) -> np.ndarray:
+        best = np.maximum.reduceat(values, self.starts)
+        if len(self.groups):
+            v = np.where(self.valid, values[self.index], -1.0)
+            flat = np.argsort(-v, axis=1, kind="stable") + self.row_offset
+            v = v.ravel()[flat]
+            p = self.p.ravel()[flat]
+            before = np.ones_like(p)
+            np.cumprod(1.0 - p[:, :-1], axis=1, out=before[:, 1:])
+            best[self.groups] = (np.maximum(v, 0.0) * p * before).sum(axis=1)
+        return best
 
 
 class _Entries:
@@ -162,18 +236,24 @@ def _floor_bins_from(scenario: Scenario, costs: BinnedCosts, origins: tuple[int,
 
 
 class SotaTables:
-    """Per-destination tables, re-solved only when a revealed closure changes them.
+    """Per-destination tables, re-solved only when a revealed state changes them.
 
-    A closed edge that is nowhere the argmax of its tail's table row cannot change the table, so
-    the key is the smallest set of closed edges that the table in use relies on: start from no
-    closure and add every closed edge the current table uses, until none is left.
+    p-blind: a closed edge that is nowhere the argmax of its tail's table row cannot change the
+    table, so the key is the smallest set of closed edges that the table in use relies on: start
+    from no closure and add every closed edge the current table uses, until none is left.
+    p-aware (`aware`): a robot's table is solved from its own node and remaining bins, so the
+    window (the states it can still occupy) shrinks as it goes; the key is the revealed states it
+    relies on (`relied_on`).
     """
 
-    def __init__(self, scenario: Scenario, costs: BinnedCosts, capacity: int) -> None:
+    def __init__(self, scenario: Scenario, costs: BinnedCosts, capacity: int,
+                 p_aware: bool = False) -> None:
         self.scenario = scenario
         self.costs = costs
+        self.p_aware = p_aware
         self._tables: LRU[SotaTable] = LRU(capacity)
         self._effective: LRU[tuple[int, ...]] = LRU(16 * capacity)
+        self._windows: LRU[np.ndarray] = LRU(64 * capacity)
 
     def get(self, destination: int, horizon: int, origins: tuple[int, ...],
             knowledge: Knowledge) -> SotaTable:
@@ -183,6 +263,24 @@ class SotaTables:
         effective = self._effective.get((task, closed),
                                         lambda: self._effective_closures(task, closed))
         return self._table(task, effective)
+
+    def aware(self, destination: int, horizon: int, origin: int, knowledge: Knowledge,
+              visited: set[int]) -> "AwarePlan":
+        """The p-aware table for a robot at ``origin`` with ``horizon`` bins (see `AwarePlan`)."""
+        task = (destination, horizon, (origin,))
+        window = self._windows.get(task, lambda: solve_window(
+            self.scenario, self.costs, destination, horizon, (origin,))[0] &
+            (self.scenario.p < 1.0))
+        key = relied_on(self.scenario, window, knowledge, visited)
+
+        def make() -> SotaTable:
+            p = self.scenario.p.copy()
+            for edge, known in key:
+                p[edge] = 1.0 if known == OPEN else 0.0
+            blocked = p <= 0.0
+            return solve_sota(self.scenario, self.costs, destination, horizon,
+                              blocked if blocked.any() else None, (origin,), p)
+        return AwarePlan(self._tables.get((task, "p", key), make), window, key)
 
     def _table(self, task: tuple, effective: tuple[int, ...]) -> SotaTable:
         def make() -> SotaTable:
@@ -206,3 +304,36 @@ class SotaTables:
     @property
     def tables(self) -> list[SotaTable]:
         return self._tables.values()
+
+
+@dataclass(frozen=True)
+class AwarePlan:
+    """A p-aware table, the uncertain edges inside its solve window, and the revealed states
+    it was solved with."""
+
+    table: SotaTable
+    window: np.ndarray
+    key: tuple
+
+    def still_valid(self, scenario: Scenario, knowledge: Knowledge, visited: set[int]) -> bool:
+        """True when nothing revealed since changes what the table relies on."""
+        if knowledge.revealed_key is self._checked:
+            return True
+        valid = set(relied_on(scenario, self.window, knowledge, visited)) <= set(self.key)
+        if valid:  # the same knowledge object's key only changes on a reveal
+            object.__setattr__(self, "_checked", knowledge.revealed_key)
+        return valid
+
+    _checked: tuple | None = None
+
+
+def relied_on(scenario: Scenario, window: np.ndarray, knowledge: Knowledge,
+              visited: set[int]) -> tuple:
+    """The revealed states a p-aware table uses: every closure inside the window (p = 0), and
+    the openings inside it at nodes the robot has not visited. An opening at a node it has been
+    to keeps its prior p: the recursion assumes no revisit, and dropping such states lets one
+    table serve the whole way (a closure always counts, so a revisit is never planned through
+    an edge known closed)."""
+    tail = scenario.network.tail
+    return tuple((e, state) for e, state in knowledge.revealed_key if window[e] and
+                 (state != OPEN or int(tail[e]) not in visited))
