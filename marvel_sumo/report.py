@@ -47,7 +47,7 @@ def comparison_table(summaries: list[dict]) -> str:
 def plot_comparison(summaries: list[dict], path) -> None:
     """A bar chart of team SOTA per policy with 95 % intervals, and per-robot SOTA beside it.
 
-    Written atomically (to ``path.partial``, then renamed); the format follows the suffix.
+    Written atomically (`marvel_sumo.atomic`); the format follows the suffix.
     """
     from pathlib import Path
 
@@ -55,6 +55,8 @@ def plot_comparison(summaries: list[dict], path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     import numpy as np
+
+    from marvel_sumo.atomic import write_with
 
     path = Path(path)
     names = [s["policy"] for s in summaries]
@@ -77,7 +79,8 @@ def plot_comparison(summaries: list[dict], path) -> None:
     right.set_ylabel("P(on time)")
     right.set_ylim(0, 1.2)
     right.legend(fontsize=8, loc="upper center", ncol=len(robots))
-    partial = path.with_name(path.name + ".partial")
-    figure.savefig(partial, format=path.suffix.lstrip(".") or "png", dpi=120)
-    plt.close(figure)
-    partial.replace(path)
+    try:
+        write_with(path, lambda p: figure.savefig(p, format=path.suffix.lstrip(".") or "png",
+                                                  dpi=120))
+    finally:
+        plt.close(figure)

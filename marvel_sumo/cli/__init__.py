@@ -14,13 +14,14 @@ import sys
 
 from marvel_sumo import __version__
 from marvel_sumo.errors import MarvelError
+from marvel_sumo.validate import OneLineParser
 
 #: Command modules, in the order `--help` lists them.
 COMMANDS = ["networks", "info", "scenario", "evaluate", "compare", "sumo", "demo", "bench", "train"]
 
 
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="marvel-sumo",
         description="Multi-robot reliable navigation in uncertain road networks (MARVEL + SUMO).")
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 
+from marvel_sumo import validate
 from marvel_sumo.benchmarks import core_benchmark
 from marvel_sumo.cli.common import print_json
 
@@ -12,7 +13,7 @@ def register(sub) -> None:
     parser = sub.add_parser("bench", help="measure engine speed and memory (prints figures)")
     parser.add_argument("--networks", nargs="+", default=["SiouxFalls", "Winnipeg"])
     parser.add_argument("--policy", default="let")
-    parser.add_argument("--episodes", type=int, default=10_000)
+    parser.add_argument("--episodes", type=validate.count, default=10_000)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
 

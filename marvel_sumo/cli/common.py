@@ -9,6 +9,7 @@ from pathlib import Path
 
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.policies.base import PolicySpec, available
+from marvel_sumo.validate import count, seed
 
 
 def add_policy_options(parser: argparse.ArgumentParser, default: str | None = None) -> None:
@@ -19,6 +20,8 @@ def add_policy_options(parser: argparse.ArgumentParser, default: str | None = No
                         help="a policy option, e.g. --set tau=0.6 (repeatable)")
     parser.add_argument("--checkpoint", type=Path, default=None,
                         help="a trained policy file (for learned policies)")
+    parser.add_argument("--allow-other-network", action="store_true",
+                        help="run a checkpoint trained on another network")
 
 
 def policy_spec(args: argparse.Namespace) -> PolicySpec:
@@ -30,13 +33,15 @@ def policy_spec(args: argparse.Namespace) -> PolicySpec:
         options[key.strip()] = value.strip()
     if args.checkpoint is not None:
         options["checkpoint"] = str(args.checkpoint)
+    if args.allow_other_network:
+        options["allow_other_network"] = True
     return PolicySpec(args.policy, options)
 
 
 def add_run_options(parser: argparse.ArgumentParser, episodes: int) -> None:
-    parser.add_argument("--episodes", type=int, default=episodes,
+    parser.add_argument("--episodes", type=count, default=episodes,
                         help=f"number of episodes (default {episodes})")
-    parser.add_argument("--seed", type=int, default=0, help="evaluation seed (default 0)")
+    parser.add_argument("--seed", type=seed, default=0, help="evaluation seed (default 0)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 

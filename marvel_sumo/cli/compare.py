@@ -3,8 +3,11 @@
 from __future__ import annotations
 
 import json
+import sys
 from pathlib import Path
 
+from marvel_sumo import validate
+from marvel_sumo.atomic import write_text
 from marvel_sumo.cli.common import add_run_options, print_json
 from marvel_sumo.evaluate import evaluate
 from marvel_sumo.policies.base import PolicySpec
@@ -23,17 +26,26 @@ def register(sub) -> None:
 
 
 def run(args) -> int:
-    scenario = load_scenario(args.scenario)
-    summaries = [evaluate(scenario, PolicySpec(name), args.episodes, args.seed,
-                          progress=not args.json) for name in args.policies]
-    if args.output is not None:
-        partial = args.output.with_name(args.output.name + ".partial")
-        partial.write_text(json.dumps({"comparison": summaries}, indent=1))
-        partial.replace(args.output)
+    # Everything that can be checked is checked before the first episode runs.
     if args.plot is not None:
-        plot_comparison(summaries, args.plot)
+        validate.check_output(args.plot, "--plot", formats=validate.plot_formats())
+    if args.output is not None:
+        validate.check_output(args.output, "--output")
+    specs = [PolicySpec(name) for name in args.policies]
+    for spec in specs:
+        spec.validate()
+    scenario = load_scenario(args.scenario)
+    summaries = [evaluate(scenario, spec, args.episodes, args.seed, progress=not args.json)
+                 for spec in specs]
+    notes = sys.stderr if args.json else sys.stdout  # keep stdout one JSON object
     if args.json:
         print_json({"comparison": summaries})
     else:
         print(comparison_table(summaries))
+    if args.output is not None:
+        write_text(args.output, json.dumps({"comparison": summaries}, indent=1))
+        print(f"wrote {args.output}", file=notes)
+    if args.plot is not None:
+        plot_comparison(summaries, args.plot)
+        print(f"wrote {args.plot}", file=notes)
     return 0

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import time
 
+from marvel_sumo import validate
 from marvel_sumo.engine.graph import GraphEngine
 from marvel_sumo.engine.sumo import SumoEngine
 from marvel_sumo.evaluate import evaluate
@@ -26,9 +27,9 @@ CALIBRATED = "illustrative_b_first_sumo.toml"
 
 def register(sub) -> None:
     parser = sub.add_parser("demo", help="run the illustrative scenario in SUMO and explain it")
-    parser.add_argument("--sumo-episodes", type=int, default=30,
+    parser.add_argument("--sumo-episodes", type=validate.count, default=30,
                         help="SUMO episodes per policy for the comparison (default 30)")
-    parser.add_argument("--episodes", type=int, default=2000,
+    parser.add_argument("--episodes", type=validate.count, default=2000,
                         help="graph-engine episodes per policy for the comparison (default 2000)")
     parser.set_defaults(func=run)
 

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from marvel_sumo import validate
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.network import open_network, resolve_network
 from marvel_sumo.scenario import save_scenario, team_scenario
@@ -13,16 +14,18 @@ def register(sub) -> None:
     parser = sub.add_parser("scenario", help="write a random team mission on a network")
     parser.add_argument("network", help="a folder, a *_net.tntp file, or a network name")
     parser.add_argument("-o", "--output", type=Path, required=True, help="scenario file (TOML)")
-    parser.add_argument("--robots", type=int, default=2, help="team size (default 2)")
-    parser.add_argument("--tf", type=float, default=1.0,
+    parser.add_argument("--robots", type=validate.count, default=2, help="team size (default 2)")
+    parser.add_argument("--tf", type=validate.positive, default=1.0,
                         help="budget factor of the high-priority robot (default 1.0)")
-    parser.add_argument("--fraction", type=float, default=0.1,
+    parser.add_argument("--fraction", type=validate.probability, default=0.1,
                         help="fraction of edges that are uncertain (default 0.1)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the team and cost model")
+    parser.add_argument("--seed", type=validate.seed, default=0,
+                        help="seed of the team and cost model")
     parser.set_defaults(func=run)
 
 
 def run(args) -> int:
+    validate.check_output(args.output, "--output")
     if args.robots < 1:
         raise MarvelError("--robots must be at least 1")
     try:

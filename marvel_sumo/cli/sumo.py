@@ -13,6 +13,7 @@ from pathlib import Path
 
 from marvel_sumo.cli.common import (add_policy_options, add_run_options, policy_spec, print_json,
                                     print_summary)
+from marvel_sumo import validate
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.network import open_network
 
@@ -21,42 +22,50 @@ def register(sub) -> None:
     convert = sub.add_parser("convert", help="write a SUMO bundle (net, demand, map) of a network")
     convert.add_argument("network", help="a folder, a *_net.tntp file, or a network name")
     convert.add_argument("-o", "--output", type=Path, required=True, help="bundle folder")
-    convert.add_argument("--demand-scale", type=float, default=None,
+    convert.add_argument("--demand-scale", type=validate.non_negative, default=None,
                          help="share of the trip table simulated (default: the units table's)")
-    convert.add_argument("--seed", type=int, default=0, help="seed of od2trips and the layout")
+    convert.add_argument("--seed", type=validate.seed, default=0,
+                         help="seed of od2trips and the layout")
+    convert.add_argument("--force", action="store_true",
+                         help="replace an existing bundle (its calibration.json is lost)")
     convert.set_defaults(func=_convert)
 
     simulate = sub.add_parser("simulate", help="Monte Carlo evaluation in SUMO (libsumo)")
     simulate.add_argument("scenario", help="a scenario file (TOML)")
     add_policy_options(simulate, default="let")
     add_run_options(simulate, episodes=20)
-    simulate.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
+    simulate.add_argument("--workers", type=validate.count, default=1,
+                          help="worker processes (default 1)")
     simulate.add_argument("--keep", type=Path, default=None,
                           help="keep SUMO's outputs (tripinfo, edge data) in this folder")
     simulate.add_argument("--bundle", type=Path, default=None,
                           help="a bundle folder (default: converted on demand and cached)")
-    simulate.add_argument("--demand-scale", type=float, default=None,
+    simulate.add_argument("--demand-scale", type=validate.non_negative, default=None,
                           help="share of the trip table when the bundle is converted on demand")
     simulate.add_argument("--no-background", action="store_true", help="robots only")
-    simulate.add_argument("--speed-dev", type=float, default=0.1,
+    simulate.add_argument("--speed-dev", type=validate.non_negative, default=0.1,
                           help="standard deviation of the robots' speed factor (default 0.1)")
     simulate.set_defaults(func=_simulate)
 
     calibrate = sub.add_parser("calibrate",
                                help="measure each link's travel-time mean and std in SUMO")
     calibrate.add_argument("bundle", type=Path, help="a bundle folder (marvel-sumo convert)")
-    calibrate.add_argument("--seeds", type=int, default=3, help="SUMO runs (default 3)")
+    calibrate.add_argument("--seeds", type=validate.count, default=3, help="SUMO runs (default 3)")
     calibrate.add_argument("-o", "--output", type=Path, default=None,
                            help="calibration file (default BUNDLE/calibration.json)")
-    calibrate.add_argument("--min-samples", type=int, default=5,
+    calibrate.add_argument("--min-samples", type=validate.count, default=5,
                            help="traversals needed to trust a link's figures (default 5)")
-    calibrate.add_argument("--workers", type=int, default=1, help="parallel SUMO runs")
+    calibrate.add_argument("--workers", type=validate.count, default=1, help="parallel SUMO runs")
     calibrate.set_defaults(func=_calibrate)
 
 
 def _convert(args) -> int:
     from marvel_sumo.sumo import convert_network
     started = time.perf_counter()
+    validate.check_output(args.output, "--output", kind="folder")
+    if args.output.is_dir() and any(args.output.iterdir()) and not args.force:
+        raise MarvelError(f"--output {args.output}: a bundle (or other files) is already there; "
+                          "give --force to replace it (its calibration.json is lost)")
     network = open_network(args.network)
     bundle = convert_network(network, args.output, args.demand_scale, args.seed)
     demand = bundle.document["demand"]
@@ -75,7 +84,10 @@ def _simulate(args) -> int:
     from marvel_sumo.scenario import load_scenario
     if args.workers < 1 or args.episodes < 1:
         raise MarvelError("--workers and --episodes must be at least 1")
+    if args.keep is not None:
+        validate.check_output(args.keep, "--keep", kind="folder")
     scenario = load_scenario(args.scenario)
+    policy_spec(args).validate()
     engine = SumoEngine(bundle=str(args.bundle) if args.bundle else None,
                         demand_scale=args.demand_scale, background=not args.no_background,
                         robot_speed_dev=args.speed_dev, workers=args.workers,
@@ -92,6 +104,7 @@ def _calibrate(args) -> int:
     if args.seeds < 1:
         raise MarvelError("--seeds must be at least 1")
     bundle = Bundle.load(args.bundle)
+    validate.check_output(args.output or bundle.directory / "calibration.json", "--output")
     document = calibrate(bundle, args.seeds, min_samples=args.min_samples,
                          workers=args.workers)
     path = write_calibration(document, args.output or bundle.directory / "calibration.json")

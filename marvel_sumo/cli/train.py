@@ -13,6 +13,8 @@ import dataclasses
 import shlex
 from pathlib import Path
 
+from marvel_sumo import validate
+from marvel_sumo.cli.common import print_json
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.marvel.config import TrainConfig
 
@@ -29,6 +31,7 @@ def register(sub) -> None:
     parser.add_argument("--resume", action="store_true",
                         help="continue from the checkpoint at --output")
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    parser.add_argument("--json", action="store_true", help="print the model card as JSON")
     for name, (field, value) in _ABLATIONS.items():
         parser.add_argument(f"--{name.replace('_', '-')}", action="store_true",
                             help=f"ablation: {field} = {value}")
@@ -89,6 +92,7 @@ def run(args) -> int:
     from marvel_sumo.marvel.train import config_from, train
     from marvel_sumo.marvel.checkpoint import load_checkpoint
 
+    validate.check_output(args.output, "--output")
     scenarios, teams = _scenarios(args.inputs)
     overrides = {f.name: getattr(args, f.name) for f in dataclasses.fields(TrainConfig)
                  if getattr(args, f.name) is not None}
@@ -99,12 +103,19 @@ def run(args) -> int:
     if args.resume:
         if not args.output.is_file():
             raise MarvelError(f"--resume: {args.output} does not exist")
-        config = config_from(load_checkpoint(args.output)["card"], overrides)
+        card = load_checkpoint(args.output)["card"]
+        if card.get("network") != scenarios[0].network.name:
+            raise MarvelError(f"--resume: {args.output} was trained on network "
+                              f"{card.get('network')!r}, not {scenarios[0].network.name!r}")
+        config = config_from(card, overrides)
     else:
         config = TrainConfig(**overrides)
     command = _command(args)
     card = train(scenarios, config, args.output, command=command, resume=args.resume,
                  progress=not args.no_progress)
+    if args.json:
+        print_json({"output": str(args.output), **card})
+        return 0
     metrics = card["metrics"]
     print(f"wrote {args.output} ({card['episodes_done']} episodes, "
           f"{card['train_wall_s']:.0f} s, training on-time {metrics['train_on_time_last100']:.3f})")

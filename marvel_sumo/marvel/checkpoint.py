@@ -2,8 +2,8 @@
 
 A checkpoint file ``NAME.pt`` holds ``{"format", "state_dict", "card", "training"}``: tensors,
 the model card as a JSON string, and (for ``--resume``) the optimiser state and progress. The
-card is also written beside it as ``NAME.json`` for people to read. Both are written to
-``*.partial`` first and moved into place with ``os.replace``.
+card is also written beside it as ``NAME.json`` for people to read. Both are written atomically
+(`marvel_sumo.atomic`: a unique temporary in the same folder, then ``os.replace``).
 
 Loading uses ``torch.load(..., weights_only=True)``: a file that carries pickled code or objects
 beyond tensors and plain containers is refused with a `MarvelError` instead of being executed.
@@ -12,23 +12,22 @@ beyond tensors and plain containers is refused with a `MarvelError` instead of b
 from __future__ import annotations
 
 import json
-import os
 import pickle
 from pathlib import Path
 from typing import Any
 
 import torch
 
+from marvel_sumo.atomic import write_text, write_with
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.marvel.model import MarvelNet
 
 FORMAT = "marvel_sumo.checkpoint/1"
-
-
-def _atomic(path: Path, write) -> None:
-    partial = path.with_name(path.name + ".partial")
-    write(partial)
-    os.replace(partial, path)
+_ZIP_MAGIC = b"PK\x03\x04"
+#: The card's ``model`` fields: name -> (type, smallest value); every one must be present.
+_MODEL_FIELDS = {"node_dim": (int, 1), "hidden": (int, 1), "heads": (int, 1), "layers": (int, 1),
+                 "attention": (bool, None), "embedding": (str, None), "dim": (int, 1),
+                 "embedding_seed": (int, 0)}
 
 
 def card_path(path: str | Path) -> Path:
@@ -43,8 +42,8 @@ def save_checkpoint(path: str | Path, model: MarvelNet, card: dict[str, Any],
     text = json.dumps(card, indent=2, sort_keys=True)
     payload = {"format": FORMAT, "state_dict": model.state_dict(), "card": text,
                "training": training or {}}
-    _atomic(path, lambda p: torch.save(payload, p))
-    _atomic(card_path(path), lambda p: p.write_text(text + "\n", encoding="utf-8"))
+    write_with(path, lambda p: torch.save(payload, p))
+    write_text(card_path(path), text + "\n")
 
 
 def load_checkpoint(path: str | Path) -> dict[str, Any]:
@@ -52,6 +51,10 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
     path = Path(path)
     if not path.is_file():
         raise MarvelError(f"{path}: no such checkpoint file")
+    with open(path, "rb") as head:
+        if head.read(4) != _ZIP_MAGIC:
+            raise MarvelError(f"{path}: not a checkpoint (torch.save writes a zip archive; this "
+                              "file is not one)")
     try:
         payload = torch.load(path, map_location="cpu", weights_only=True)
     except pickle.UnpicklingError as exc:
@@ -64,10 +67,33 @@ def load_checkpoint(path: str | Path) -> dict[str, Any]:
         raise MarvelError(f"{path}: not a marvel_sumo checkpoint (expected format {FORMAT!r})")
     try:
         payload["card"] = json.loads(payload["card"])
-        payload["card"]["model"]
     except (KeyError, TypeError, json.JSONDecodeError) as exc:
         raise MarvelError(f"{path}: the model card is missing or malformed: {exc}") from None
+    _check_card(path, payload["card"])
+    weights = payload.get("state_dict")
+    if not isinstance(weights, dict) or not all(isinstance(t, torch.Tensor)
+                                                for t in weights.values()):
+        raise MarvelError(f"{path}: key 'state_dict' must map parameter names to tensors")
+    for name, tensor in weights.items():
+        if tensor.is_floating_point() and not bool(torch.isfinite(tensor).all()):
+            raise MarvelError(f"{path}: weight {name!r} holds NaN or infinite values")
     return payload
+
+
+def _check_card(path: Path, card: Any) -> None:
+    """One clear error for a card whose ``model`` fields are missing or of the wrong kind."""
+    model = card.get("model") if isinstance(card, dict) else None
+    if not isinstance(model, dict):
+        raise MarvelError(f"{path}: card key 'model' is missing or not a table")
+    for key, (kind, low) in _MODEL_FIELDS.items():
+        value = model.get(key)
+        if not isinstance(value, kind) or (kind is int and isinstance(value, bool)) or \
+                (low is not None and value < low):
+            wanted = {bool: "true or false", str: "a string"}.get(kind, f"a whole number >= {low}")
+            raise MarvelError(f"{path}: card key 'model.{key}' must be {wanted}, got {value!r}")
+    if model["hidden"] % model["heads"]:
+        raise MarvelError(f"{path}: card key 'model.hidden' ({model['hidden']}) must be a "
+                          f"multiple of 'model.heads' ({model['heads']})")
 
 
 def build_model(card: dict[str, Any]) -> MarvelNet:

@@ -2,42 +2,51 @@
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 
 from marvel_sumo.errors import MarvelError
+from marvel_sumo.validate import SEED_LIMIT, check_fields, ranged
 
 
 @dataclass
 class TrainConfig:
     """Everything a training run depends on (saved in the model card)."""
 
-    episodes: int = 2000              # training episodes
-    batch: int = 4                    # episodes per update (an "epoch" of the lr schedule)
-    lr: float = 1e-3                  # Adam learning rate
-    lr_decay: float = 0.95            # lr factor ...
-    decay_every: int = 100            # ... every this many epochs
-    ce_weight: float = 1.0            # w_CE: cross-entropy to the expert (0 = ablation)
-    pg_weight: float = 1.0            # w_PG: policy-gradient term
-    entropy_weight: float = 0.05      # β of the reveal bonus −β·Δ𝓗 (0 = "no entropy" ablation)
+    episodes: int = ranged(2000, 1)   # training episodes
+    batch: int = ranged(4, 1)         # episodes per update (an "epoch" of the lr schedule)
+    lr: float = ranged(1e-3, 0, 1, low_open=True)  # Adam learning rate
+    lr_decay: float = ranged(0.95, 0, 1, low_open=True)  # lr factor ...
+    decay_every: int = ranged(100, 1) # ... every this many epochs
+    ce_weight: float = ranged(1.0, 0) # w_CE: cross-entropy to the expert (0 = ablation)
+    pg_weight: float = ranged(1.0, 0) # w_PG: policy-gradient term
+    # β of the reveal bonus −β·Δ𝓗 (0 = "no entropy" ablation)
+    entropy_weight: float = ranged(0.05, 0)
     expert: str = "rollout"           # "rollout" (team rollouts) or "paper" (one-step lookahead)
-    expert_samples: int = 24          # sampled worlds per rollout-expert decision
-    expert_mix: float = 0.5           # initial chance that the expert's choice is executed
+    expert_samples: int = ranged(24, 1)  # sampled worlds per rollout-expert decision
+    expert_mix: float = ranged(0.5, 0, 1)  # initial chance that the expert's choice is executed
     teams: str = "random"             # "random" (fresh team per episode) or "scenario"
-    robots: int = 2                   # team size of random teams
-    tf: tuple[float, ...] = (0.95, 1.0, 1.05)  # budget factors of the high-priority robot
-    holdout: float = 0.2              # fraction of OD pairs kept out of training
+    robots: int = ranged(2, 1)        # team size of random teams
+    # budget factors of the high-priority robot
+    tf: tuple[float, ...] = ranged((0.95, 1.0, 1.05), 0, low_open=True)
+    holdout: float = ranged(0.2, 0, 1, high_open=True)  # fraction of OD pairs kept out of training
     embedding: str = "adaptive"       # "adaptive" (the method) or "node2vec" (ablation)
-    dim: int = 128                    # embedding dimension
-    hidden: int = 128                 # model dimension
-    heads: int = 8                    # attention heads
-    layers: int = 2                   # message-passing layers
+    dim: int = ranged(128, 1)         # embedding dimension
+    hidden: int = ranged(128, 1)      # model dimension
+    heads: int = ranged(8, 1)         # attention heads
+    layers: int = ranged(2, 1)        # message-passing layers
     attention: bool = True            # GAT (True) or GCN layers (ablation)
-    seed: int = 0                     # seeds teams, worlds, sampling and initial weights
-    checkpoint_every: int = 200       # episodes between checkpoints
-    threads: int = 1                  # torch CPU threads
-    eval_episodes: int = 1000         # episodes of the closing evaluation (0 = none)
+    seed: int = ranged(0, 0, SEED_LIMIT)  # seeds teams, worlds, sampling and initial weights
+    checkpoint_every: int = ranged(200, 1)  # episodes between checkpoints
+    threads: int = ranged(1, 1)       # torch CPU threads
+    eval_episodes: int = ranged(1000, 0)  # episodes of the closing evaluation (0 = none)
 
     def check(self) -> None:
+        check_fields(TrainConfig, dataclasses.asdict(self),
+                     lambda name: f"option --{name.replace('_', '-')}")
+        if self.hidden % self.heads:
+            raise MarvelError(f"option --hidden ({self.hidden}) must be a multiple of --heads "
+                              f"({self.heads})")
         if self.expert not in ("rollout", "paper"):
             raise MarvelError(f"expert must be 'rollout' or 'paper', got {self.expert!r}")
         if self.teams not in ("random", "scenario"):

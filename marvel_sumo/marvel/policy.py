@@ -23,6 +23,7 @@ from marvel_sumo.marvel.embedding import make_embedding
 from marvel_sumo.marvel.features import FeatureBuilder
 from marvel_sumo.marvel.model import MarvelNet
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 log = logging.getLogger(__name__)
 
@@ -56,11 +57,13 @@ class MarvelPolicy:
         checkpoint: a checkpoint file; empty = the shipped policy for the scenario.
         sample: draw from π instead of taking its argmax.
         threads: torch CPU threads (decisions are small; 1 is fastest per process).
+        allow_other_network: run a checkpoint trained on another network (an error otherwise).
     """
 
     checkpoint: str = ""
     sample: bool = False
-    threads: int = 1
+    threads: int = ranged(1, 1)
+    allow_other_network: bool = False
     name: str = field(default="marvel", init=False)
     model: MarvelNet | None = field(default=None, init=False, repr=False)
     card: dict | None = field(default=None, init=False, repr=False)
@@ -91,6 +94,10 @@ class MarvelPolicy:
             self._adopt(model, card, source)
             trained_on = card.get("network")
             if trained_on and trained_on != scenario.network.name:
+                if not self.allow_other_network:
+                    raise MarvelError(f"{source}: trained on network {trained_on!r}, not "
+                                      f"{scenario.network.name!r} (give --allow-other-network "
+                                      "to run it anyway)")
                 log.info("policy %s was trained on %s, runs on %s", source, trained_on,
                          scenario.network.name)
         if self._builder is None or not self._builder.serves(scenario):

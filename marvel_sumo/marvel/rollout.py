@@ -25,6 +25,7 @@ from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
 from marvel_sumo.policies.expert import ToGoCache
 from marvel_sumo.policies.reliable import path_on_time
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 _SEED_MASK = (1 << 63) - 1
 _TIME_BOUND = 2.0  # like the graph engine: a robot still travelling after 2·T_j has failed
@@ -51,7 +52,7 @@ class TeamRollout:
         samples: sampled worlds per decision (all choices share them; Latin-hypercube draws).
     """
 
-    samples: int = 32
+    samples: int = ranged(32, 1)
     name: str = field(default="rollout", init=False)
     _tables: ToGoCache | None = field(default=None, init=False, repr=False)
     _seed: int = field(default=0, init=False, repr=False)

@@ -236,7 +236,7 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
         from tqdm import tqdm
         bar = tqdm(bar, total=config.episodes, initial=started_episode, unit="ep",
                    desc=f"train {output.stem}", file=sys.stderr, dynamic_ncols=True,
-                   mininterval=2.0)
+                   mininterval=2.0, miniters=1)  # no dynamic miniters: the bar never stalls
     ce_sum, pg_sum, decisions = None, None, 0
     model.train()
 

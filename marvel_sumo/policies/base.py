@@ -17,6 +17,7 @@ from typing import Any, Callable, Protocol, runtime_checkable
 from marvel_sumo.engine.observation import Observation
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import check_fields
 
 
 @runtime_checkable
@@ -69,9 +70,14 @@ def _load_builtin() -> None:
     import marvel_sumo.policies.catalog  # noqa: F401  (registers the built-in policies)
 
 
+_TRUE, _FALSE = ("1", "true", "yes", "on"), ("0", "false", "no", "off")
+
+
 def _coerce(value: str, target: Any) -> Any:
     if isinstance(target, bool):
-        return value.lower() in ("1", "true", "yes", "on")
+        if value.lower() not in _TRUE + _FALSE:
+            raise ValueError(value)
+        return value.lower() in _TRUE
     if isinstance(target, int):
         return int(value)
     if isinstance(target, float):
@@ -89,6 +95,10 @@ class PolicySpec:
     def validate(self) -> dict[str, Any]:
         """The factory's keyword arguments, checked and coerced (one clear error if wrong)."""
         _load_builtin()
+        if self.name == CLAIRVOYANT:
+            if self.options:
+                raise MarvelError(f"policy {CLAIRVOYANT!r} has no options")
+            return {}
         if self.name not in _REGISTRY:
             raise MarvelError(f"unknown policy {self.name!r}; available: "
                               f"{', '.join(sorted(available()))}")
@@ -103,6 +113,10 @@ class PolicySpec:
             except ValueError:
                 raise MarvelError(f"policy {self.name!r}: option {key!r} expects a "
                                   f"{type(defaults[key]).__name__}, got {value!r}") from None
+        factory = _factory(self.name)
+        if dataclasses.is_dataclass(factory):
+            options = check_fields(factory, options,
+                                   lambda key: f"policy {self.name!r}: option {key!r}")
         return options
 
     def build(self) -> Policy:

@@ -33,6 +33,7 @@ from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.policies.routing_tree import dead_end_penalty, usable_edges
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 
 @dataclass(frozen=True)
@@ -111,9 +112,9 @@ def _grouped_exclusive_cumprod(values: np.ndarray, group_start: np.ndarray) -> n
 @register("ddp", "DDP: ordered decision lists scored by mean + zeta*std, re-solved on reveal")
 @dataclass
 class DDP:
-    theta: float = 0.1
-    max_it: int = 200
-    zeta: float = 1.0
+    theta: float = ranged(0.1, 0)
+    max_it: int = ranged(200, 1)
+    zeta: float = ranged(1.0, 0)
     name: str = field(default="ddp", init=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
     _solved: LRU | None = field(default=None, init=False, repr=False)

@@ -31,6 +31,7 @@ from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.policies.sota_table import SotaTable, SotaTables
 from marvel_sumo.policies.time_grid import BinnedCosts, TimeGrid, horizons
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 _TIE = 1e-12
 
@@ -38,9 +39,9 @@ _TIE = 1e-12
 @register("dot", "DOT: exact SOTA dynamic program on a time grid, adaptive, re-solved on closure")
 @dataclass
 class DOT:
-    delta: float = 0.01
-    max_bins: int = 500
-    cache_tables: int = 32
+    delta: float = ranged(0.01, 0, low_open=True)
+    max_bins: int = ranged(500, 1)
+    cache_tables: int = ranged(32, 1)
     name: str = field(default="dot", init=False)
     _tables: SotaTables | None = field(default=None, init=False, repr=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)

@@ -33,6 +33,7 @@ from marvel_sumo.errors import MarvelError
 from marvel_sumo.policies.base import register
 from marvel_sumo.policies.lru import LRU
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 #: Scale that makes the logistic match the standard normal CDF (max error < 0.01).
 SIGMOID_SCALE = 1.702
@@ -224,8 +225,8 @@ class Expert:
         surrogate: ``"sigmoid"`` (the paper's S, scaled) or ``"normal"`` (Φ).
     """
 
-    beta: float = 0.5
-    surrogate: str = "sigmoid"
+    beta: float = ranged(0.5, 0)
+    surrogate: str = ranged("sigmoid", choices=("sigmoid", "normal"))
     name: str = field(default="expert", init=False)
     _tables: ToGoCache | None = field(default=None, init=False, repr=False)
 

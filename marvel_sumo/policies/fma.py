@@ -33,6 +33,7 @@ from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.policies.routing_tree import TreeSums, let_tree, usable_edges
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import SEED_LIMIT, ranged
 
 _A_GRID = np.exp(np.linspace(np.log(1e-3), np.log(1e3), 241))
 
@@ -59,10 +60,10 @@ class FmaPlan:
 @register("fma", "FMA: fixed path minimising a fourth-moment lateness bound, re-planned on closure")
 @dataclass
 class FMA:
-    theta: float = 0.05
-    k1: int = 200
-    k2: int = 200
-    seed: int = 0
+    theta: float = ranged(0.05, 0, 1)
+    k1: int = ranged(200, 1)
+    k2: int = ranged(200, 1)
+    seed: int = ranged(0, 0, SEED_LIMIT)
     name: str = field(default="fma", init=False)
     replan_on_reveal: bool = field(default=True, init=False, repr=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)

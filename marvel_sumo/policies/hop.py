@@ -26,6 +26,7 @@ from marvel_sumo.engine.knowledge import CLOSED, OPEN
 from marvel_sumo.engine.observation import Observation
 from marvel_sumo.policies.base import register
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 _HOP_STREAM = 7001
 
@@ -58,7 +59,7 @@ class ScenarioCopies:
 @register("hop", "hindsight optimisation: sampled scenarios consistent with the knowledge")
 @dataclass
 class HOP:
-    samples: int = 64
+    samples: int = ranged(64, 1)
     name: str = field(default="hop", init=False)
     _copies: ScenarioCopies | None = field(default=None, init=False, repr=False)
 

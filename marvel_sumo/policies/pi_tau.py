@@ -18,12 +18,13 @@ from marvel_sumo.policies.base import register
 from marvel_sumo.policies.let import optimistic_table
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 
 @register("pi_tau", "threshold policy: avoid unknown edges with p < tau, re-plan on reveal")
 @dataclass
 class PiTau:
-    tau: float = 0.7
+    tau: float = ranged(0.7, 0, 1)
     name: str = field(default="pi_tau", init=False)
     _cache: CostToGoCache | None = field(default=None, init=False, repr=False)
     _risky: np.ndarray = field(default=None, init=False, repr=False)

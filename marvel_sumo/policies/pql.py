@@ -37,6 +37,7 @@ from marvel_sumo.policies.reliable import k_shortest_edge_paths
 from marvel_sumo.policies.routing_tree import TreeSums, let_tree, usable_edges
 from marvel_sumo.policies.time_grid import TimeGrid, horizons
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import SEED_LIMIT, ranged
 
 
 @dataclass(frozen=True)
@@ -111,13 +112,13 @@ def _warm_start(scenario: Scenario, grid: TimeGrid, edges: np.ndarray, distance:
 @register("pql", "PQL: Q-learning of on-time probability on the K shortest paths' links")
 @dataclass
 class PQL:
-    alpha: float = 1e-3
-    k: int = 5
-    iterations: int = 20_000
-    delta: float = 0.01
-    max_bins: int = 200
-    block: int = 50
-    seed: int = 0
+    alpha: float = ranged(1e-3, 0, 1, low_open=True)
+    k: int = ranged(5, 1)
+    iterations: int = ranged(20_000, 1)
+    delta: float = ranged(0.01, 0, low_open=True)
+    max_bins: int = ranged(200, 1)
+    block: int = ranged(50, 1)
+    seed: int = ranged(0, 0, SEED_LIMIT)
     name: str = field(default="pql", init=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
     _tables: LRU | None = field(default=None, init=False, repr=False)

@@ -36,6 +36,7 @@ from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.policies.routing_tree import dead_end_penalty
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 
 @dataclass(eq=False)
@@ -194,8 +195,8 @@ class RaoSearch:
 @register("rao", "RAO*: AND/OR search over (node, knowledge) with exponential utility")
 @dataclass
 class RAO:
-    omega: float = 2.0
-    max_nodes: int = 2000
+    omega: float = ranged(2.0, 0, low_open=True)
+    max_nodes: int = ranged(2000, 1)
     name: str = field(default="rao", init=False)
     _heuristic: CostToGoCache | None = field(default=None, init=False, repr=False)
     _trees: LRU | None = field(default=None, init=False, repr=False)

@@ -28,6 +28,7 @@ from marvel_sumo.engine.observation import Observation
 from marvel_sumo.policies.base import register
 from marvel_sumo.policies.lru import LRU
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 
 def path_on_time(tau: float, mu_sum: float, var_sum: float) -> float:
@@ -59,7 +60,7 @@ def k_shortest_edge_paths(scenario: Scenario, graph: nx.DiGraph, source: int, ta
 @register("reliable", "best of k shortest paths by Gaussian on-time probability, re-planned")
 @dataclass
 class Reliable:
-    k: int = 5
+    k: int = ranged(5, 1)
     name: str = field(default="reliable", init=False)
     _graph: nx.DiGraph | None = field(default=None, init=False, repr=False)
     _network: object = field(default=None, init=False, repr=False)

@@ -32,10 +32,12 @@ from typing import Any
 
 import tomli_w
 
+from marvel_sumo.atomic import write_text
 from marvel_sumo.errors import InputError, ScenarioError
 from marvel_sumo.network import open_network
 from marvel_sumo.scenario.model import CostModel, Robot, Scenario, UncertainSpec
 from marvel_sumo.scenario.travel_time import TRUNCATIONS
+from marvel_sumo.validate import SEED_LIMIT
 
 _TOP_KEYS = {"name", "network", "seed", "cost", "uncertain", "robots"}
 _COST_KEYS = {"mean", "cv", "floor", "truncation", "calibration"}
@@ -103,6 +105,8 @@ def load_scenario(path: str | Path) -> Scenario:
     except InputError as exc:
         raise check.fail("network", str(exc)) from None
     seed = check.integer(document.get("seed", 0), "seed")
+    if not 0 <= seed <= SEED_LIMIT:
+        raise check.fail("seed", f"must be a whole number from 0 to {SEED_LIMIT}, got {seed}")
     cost = _cost(check, document.get("cost", {}), path)
     uncertain = _uncertain(check, document.get("uncertain", {}), network)
     robots_doc = document.get("robots")
@@ -230,8 +234,4 @@ def scenario_document(scenario: Scenario, network: str | None = None) -> dict[st
 
 def save_scenario(scenario: Scenario, path: str | Path, network: str | None = None) -> None:
     """Write a scenario file atomically."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(path.name + ".partial")
-    partial.write_text(tomli_w.dumps(scenario_document(scenario, network)), encoding="utf-8")
-    partial.replace(path)
+    write_text(path, tomli_w.dumps(scenario_document(scenario, network)))

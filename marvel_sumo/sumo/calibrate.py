@@ -24,6 +24,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marvel_sumo.atomic import write_text
 from marvel_sumo.sumo.bundle import Bundle
 from marvel_sumo.sumo.session import sumo_command
 from marvel_sumo.sumo.tools import run_tool
@@ -104,8 +105,4 @@ def calibrate(bundle: Bundle, seeds: int = 3, end_s: float | None = None,
 
 def write_calibration(document: dict, path: str | Path) -> Path:
     """Write ``document`` atomically (a temporary file renamed into place)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(document, indent=1))
-    tmp.replace(path)
-    return path
+    return write_text(path, json.dumps(document, indent=1))
