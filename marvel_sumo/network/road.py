@@ -198,6 +198,10 @@ def load_network(path: str | Path) -> RoadNetwork:
         net_file = _one(path, ("*_net.tntp",))
         if net_file is None:
             raise TNTPError(path, "no '*_net.tntp' file in this folder")
+        others = sorted(f.name for f in path.glob("*_net.tntp"))
+        if len(others) > 1:
+            raise TNTPError(path, f"holds {len(others)} '*_net.tntp' files ({', '.join(others)}); "
+                            "name the one to use")
         directory = path
     elif path.is_file():
         net_file, directory = path, path.parent

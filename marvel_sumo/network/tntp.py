@@ -31,6 +31,8 @@ LINK_COLUMNS = ("init_node", "term_node", "capacity", "length", "free_flow_time"
                 "speed", "toll", "link_type")
 _TAG = re.compile(r"^\s*<([^>]+)>\s*(.*?)\s*$")
 _TRIP_ENTRY = re.compile(r"(\d+)\s*:\s*([^;\s]+)\s*;?")
+#: Link capacity, length and free-flow time above this are refused: sums of them overflow.
+VALUE_LIMIT = 1e9
 _ORIGIN = re.compile(r"^\s*Origin\s+(\d+)\s*$", re.IGNORECASE)
 
 
@@ -175,6 +177,11 @@ def read_net(path: str | Path) -> LinkTable:
             if values[LINK_COLUMNS.index(name)] < 0:
                 raise TNTPError(path, f"negative {name}: {fields[LINK_COLUMNS.index(name)]}",
                                 line=number)
+            if values[LINK_COLUMNS.index(name)] > VALUE_LIMIT:
+                raise TNTPError(path, f"{name} {fields[LINK_COLUMNS.index(name)]} is above "
+                                f"{VALUE_LIMIT:g} (sums of such values overflow)", line=number)
+        if init == term:
+            raise TNTPError(path, f"link {int(init)}->{int(term)} is a self-loop", line=number)
         key = (int(init), int(term))
         if key in seen:
             raise TNTPError(path, f"duplicate link {key[0]}->{key[1]} (first on line "
@@ -257,6 +264,8 @@ def read_trips(path: str | Path) -> TripTable:
     destinations: list[int] = []
     flows: list[float] = []
     origin: int | None = None
+    origin_lines: dict[int, int] = {}
+    pair_lines: dict[tuple[int, int], int] = {}
     for index in range(start, len(lines)):
         raw = lines[index]
         number = index + 1
@@ -267,6 +276,10 @@ def read_trips(path: str | Path) -> TripTable:
             origin = int(match.group(1))
             if not 1 <= origin <= zones:
                 raise TNTPError(path, f"origin {origin} is not a zone (1..{zones})", line=number)
+            if origin in origin_lines:
+                raise TNTPError(path, f"'Origin {origin}' repeated (first on line "
+                                f"{origin_lines[origin]})", line=number)
+            origin_lines[origin] = number
             continue
         if origin is None:
             raise TNTPError(path, "demand entries before any 'Origin k' line", line=number)
@@ -280,6 +293,10 @@ def read_trips(path: str | Path) -> TripTable:
             if not 1 <= destination <= zones:
                 raise TNTPError(path, f"destination {destination} is not a zone (1..{zones})",
                                 line=number)
+            if (origin, destination) in pair_lines:
+                raise TNTPError(path, f"demand {origin}->{destination} given twice (first on "
+                                f"line {pair_lines[origin, destination]})", line=number)
+            pair_lines[origin, destination] = number
             flow = _number(path, number, "flow", flow_token)
             if flow < 0:
                 raise TNTPError(path, f"negative demand {flow_token}", line=number)
@@ -304,6 +321,7 @@ def read_flow(path: str | Path) -> FlowTable:
     path = Path(path)
     lines = _read_lines(path)
     rows: list[list[float]] = []
+    seen: dict[tuple[float, float], int] = {}
     for index, raw in enumerate(lines):
         fields = _row_fields(raw)
         if not fields:
@@ -317,6 +335,11 @@ def read_flow(path: str | Path) -> FlowTable:
                   for name, token in zip(("from", "to", "volume", "cost"), fields)]
         if values[3] < 0:
             raise TNTPError(path, f"negative cost {fields[3]}", line=index + 1)
+        key = (values[0], values[1])
+        if key in seen:
+            raise TNTPError(path, f"link {fields[0]}->{fields[1]} listed twice (first on line "
+                            f"{seen[key]})", line=index + 1)
+        seen[key] = index + 1
         rows.append(values)
     if not rows:
         raise TNTPError(path, "no flow rows")

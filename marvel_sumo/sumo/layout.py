@@ -12,6 +12,7 @@ import numpy as np
 import networkx as nx
 from scipy.spatial import cKDTree
 
+from marvel_sumo.errors import InputError
 from marvel_sumo.network.road import RoadNetwork
 
 EARTH_RADIUS_M = 6_371_008.8
@@ -43,6 +44,17 @@ def scale_to_lengths(xy: np.ndarray, network: RoadNetwork, length_m: np.ndarray)
     return xy * float(np.median(length_m[usable] / straight[usable]))
 
 
+def spaced(xy: np.ndarray, gap: float = 10 * MIN_GAP_M) -> np.ndarray:
+    """``xy`` enlarged, if need be, so the median distance to the nearest node is ``gap``.
+
+    A generated layout only shapes the drawing (lengths are explicit), and links a few metres long
+    would crowd the nodes closer than SUMO's junctions allow.
+    """
+    nearest = cKDTree(xy).query(xy, k=2)[0][:, 1]
+    median = float(np.median(nearest)) if len(xy) > 1 else 0.0
+    return xy * (gap / median) if 0 < median < gap else xy
+
+
 def spread_coincident(xy: np.ndarray, min_gap: float = MIN_GAP_M) -> np.ndarray:
     """Move nodes apart until no two are closer than ``min_gap`` (deterministic small offsets)."""
     xy = xy.copy()
@@ -53,7 +65,8 @@ def spread_coincident(xy: np.ndarray, min_gap: float = MIN_GAP_M) -> np.ndarray:
         for k, j in enumerate(np.unique(pairs[:, 1])):
             angle = 2.3999632 * (k + round_)  # golden angle: offsets never line up
             xy[j] += 1.5 * min_gap * np.array([np.cos(angle), np.sin(angle)])
-    raise RuntimeError("could not separate coincident nodes")
+    raise InputError(None, f"could not place the nodes at least {min_gap:g} m apart for SUMO "
+                     "(are the link lengths in the units table's unit?)", key="layout")
 
 
 def node_positions(network: RoadNetwork, length_m: np.ndarray, seed: int = 0
@@ -64,8 +77,9 @@ def node_positions(network: RoadNetwork, length_m: np.ndarray, seed: int = 0
         if network.coordinate_system == "lonlat":
             xy, how = project_lonlat(raw), "projected from lon/lat (equirectangular)"
         else:
-            xy, how = scale_to_lengths(raw, network, length_m), "planar, scaled to link lengths"
+            xy, how = spaced(scale_to_lengths(raw, network, length_m)), \
+                "planar, scaled to link lengths"
     else:
-        xy = scale_to_lengths(generated_layout(network, seed), network, length_m)
+        xy = spaced(scale_to_lengths(generated_layout(network, seed), network, length_m))
         how = "generated (force-directed layout scaled to link lengths)"
     return spread_coincident(xy), how
