@@ -28,6 +28,7 @@ def _team_sota(scenario, policy, episodes=300):
     return board.team_sota
 
 
+@pytest.mark.slow
 def test_short_training_raises_the_on_time_rate(tmp_path, b_first):
     config = TrainConfig(episodes=160, teams="scenario", **SMALL)
     torch.manual_seed(config.seed)

@@ -36,6 +36,7 @@ def test_errors_are_one_line(tmp_path, capsys):
     assert "not a SUMO bundle" in err and len(err.strip().splitlines()) == 1
 
 
+@pytest.mark.slow
 def test_demo_runs_in_sumo(tmp_path_factory, monkeypatch, capsys):
     monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path_factory.mktemp("cache")))
     assert main(["demo", "--sumo-episodes", "2", "--episodes", "50"]) == 0

@@ -196,6 +196,7 @@ print(json.dumps(rss))
 """
 
 
+@pytest.mark.slow
 def test_two_hundred_episodes_in_one_worker_keep_memory_flat(illustrative):
     done = subprocess.run([sys.executable, "-c", MEMORY_SCRIPT, str(illustrative.directory)],
                           capture_output=True, text=True, check=True)

@@ -1,7 +1,8 @@
 """The `marvel-sumo` command (DESIGN §3). One module per command; each has ``register(sub)``.
 
 Errors of the `MarvelError` family print as one line on stderr with exit status 2; anything else
-is a bug and keeps its traceback.
+is a bug and keeps its traceback. SIGTERM is handled like Ctrl-C (exit status 130, children and
+temporary folders cleaned up; `marvel_sumo.children`).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ import os
 import sys
 
 from marvel_sumo import __version__
+from marvel_sumo.children import handle_sigterm
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.validate import OneLineParser
 
@@ -34,6 +36,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
+    handle_sigterm()
     logging.basicConfig(level=logging.INFO if args.verbose else logging.WARNING,
                         format="%(levelname)s %(name)s: %(message)s")
     try:

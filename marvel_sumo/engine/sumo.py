@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import logging
 import multiprocessing
+import os
 import weakref
 from collections import deque
 from concurrent.futures import ProcessPoolExecutor
@@ -37,6 +38,7 @@ from typing import Iterable, Iterator
 
 import numpy as np
 
+from marvel_sumo.children import worker_init
 from marvel_sumo.engine.graph import allowed_choices
 from marvel_sumo.engine.knowledge import Knowledge
 from marvel_sumo.engine.observation import ARRIVED, DECIDING, FAILED, MOVING, Observation, TeamView
@@ -175,7 +177,7 @@ class SumoEngine:
         engine = replace(self, bundle=str(bundle.directory), workers=1)
         context = multiprocessing.get_context("forkserver")
         pool = ProcessPoolExecutor(self.workers, mp_context=context, initializer=_start_worker,
-                                   initargs=(engine, scenario, spec))
+                                   initargs=(engine, scenario, spec, os.getpid()))
         pending: deque = deque()
         try:
             for seed in seeds:
@@ -194,8 +196,9 @@ class SumoEngine:
 _WORKER: tuple | None = None
 
 
-def _start_worker(engine: SumoEngine, scenario: Scenario, spec) -> None:
+def _start_worker(engine: SumoEngine, scenario: Scenario, spec, parent_pid: int) -> None:
     global _WORKER
+    worker_init(parent_pid)
     _WORKER = (engine, scenario, spec.build())
 
 

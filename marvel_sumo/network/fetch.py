@@ -2,12 +2,13 @@
 
 from __future__ import annotations
 
+import http.client
 import shutil
-import tempfile
 import urllib.error
 import urllib.request
 from pathlib import Path
 
+from marvel_sumo.children import staging_dir
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.network.catalog import UPSTREAM, entry
 from marvel_sumo.network.locate import user_data_dir
@@ -27,8 +28,7 @@ def fetch_network(name: str, to: Path | None = None, base_url: str = UPSTREAM,
         raise MarvelError(str(exc.args[0])) from None
     target_root = Path(to) if to is not None else user_data_dir()
     target = target_root / item.name
-    target_root.mkdir(parents=True, exist_ok=True)
-    staging = Path(tempfile.mkdtemp(prefix=f".{item.name}.", dir=target_root))
+    staging = staging_dir(target_root, item.name)  # stale ones of killed fetches are removed
     try:
         for file in item.files:
             url = f"{base_url.rstrip('/')}/{item.folder}/{file}"
@@ -36,10 +36,19 @@ def fetch_network(name: str, to: Path | None = None, base_url: str = UPSTREAM,
                 with urllib.request.urlopen(url, timeout=timeout) as response, \
                         open(staging / file, "wb") as out:
                     shutil.copyfileobj(response, out)
+                    expected = response.headers.get("Content-Length")
+                    if expected is not None and expected.isdigit() and \
+                            out.tell() != int(expected):
+                        raise MarvelError(f"fetching {item.name}: {url}: download cut short "
+                                          f"({out.tell()} of {expected} bytes)")
             except urllib.error.HTTPError as exc:
                 raise MarvelError(f"fetching {item.name}: {url}: HTTP {exc.code} {exc.reason}"
                                   ) from None
-            except (urllib.error.URLError, OSError) as exc:
+            except http.client.IncompleteRead as exc:
+                raise MarvelError(f"fetching {item.name}: {url}: download cut short "
+                                  f"({len(exc.partial)} bytes, {exc.expected} more expected)"
+                                  ) from None
+            except (urllib.error.URLError, OSError, http.client.HTTPException) as exc:
                 raise MarvelError(f"fetching {item.name}: {url}: {getattr(exc, 'reason', exc)}"
                                   ) from None
         load_network(staging)

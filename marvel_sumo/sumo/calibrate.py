@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import logging
+import shutil
 import tempfile
 import xml.etree.ElementTree as ET
 from concurrent.futures import ThreadPoolExecutor
@@ -25,6 +26,7 @@ from pathlib import Path
 import numpy as np
 
 from marvel_sumo.atomic import write_text
+from marvel_sumo.children import staging_dir
 from marvel_sumo.sumo.bundle import Bundle
 from marvel_sumo.sumo.session import sumo_command
 from marvel_sumo.sumo.tools import run_tool
@@ -66,12 +68,15 @@ def calibrate(bundle: Bundle, seeds: int = 3, end_s: float | None = None,
     """Measure every link of ``bundle``; returns the calibration document (network time unit)."""
     end_s = end_s or bundle.document["demand"].get("period_s", 3600.0)
     samples: dict[str, list[float]] = {}
-    with tempfile.TemporaryDirectory(prefix="marvel-calibrate-") as tmp:
+    tmp = staging_dir(Path(tempfile.gettempdir()), "marvel-calibrate")  # stale ones removed
+    try:
         with ThreadPoolExecutor(max(1, workers)) as pool:
-            runs = pool.map(lambda s: _run_seed(bundle, s, end_s, Path(tmp)), range(seeds))
+            runs = pool.map(lambda s: _run_seed(bundle, s, end_s, tmp), range(seeds))
             for run in runs:
                 for edge, values in run.items():
                     samples.setdefault(edge, []).extend(values)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     units = bundle.units
     observed = {label: np.asarray(samples.get(link["sumo"], ()), dtype=float)
                 for label, link in bundle.links.items()}

@@ -31,11 +31,11 @@ import json
 import logging
 import os
 import shutil
-import tempfile
 from pathlib import Path
 
 import numpy as np
 
+from marvel_sumo.children import staging_dir
 from marvel_sumo.errors import InputError
 from marvel_sumo.network.road import RoadNetwork
 from marvel_sumo.sumo import plainxml
@@ -196,8 +196,7 @@ def convert_network(network: RoadNetwork, output: str | Path, demand_scale: floa
         raise InputError(None, f"demand scale must be >= 0, got {scale}", key="demand-scale")
     if output.exists() and any(output.iterdir()) and not (output / MAP_FILE).exists():
         raise InputError(output, "exists and is not a SUMO bundle; choose an empty folder")
-    output.parent.mkdir(parents=True, exist_ok=True)
-    work = Path(tempfile.mkdtemp(prefix=f".{output.name}.", dir=output.parent))
+    work = staging_dir(output.parent, output.name)  # stale ones of killed runs are removed
     try:
         document = _write_bundle(network, work, units, scale, seed)
         _write_json(work / MAP_FILE, document)
@@ -244,6 +243,16 @@ def cached_bundle(network: RoadNetwork, demand_scale: float | None = None, seed:
                   ) -> Bundle:
     """The bundle of ``network`` with these options, converted on first use and cached."""
     folder = cache_dir() / f"{network.name}-{fingerprint(network, demand_scale, seed)}"
-    if (folder / MAP_FILE).exists():
-        return Bundle.load(folder)
+    if folder.exists():
+        try:
+            bundle = Bundle.load(folder)
+            missing = [name for name in bundle.document["files"].values()
+                       if name and not (folder / name).is_file()]
+            if not missing:
+                return bundle
+            reason = f"missing {', '.join(missing)}"
+        except (InputError, KeyError, AttributeError, TypeError) as exc:
+            reason = str(exc)
+        log.warning("cached bundle %s is damaged (%s); converting again", folder, reason)
+        shutil.rmtree(folder)
     return convert_network(network, folder, demand_scale, seed)

@@ -10,6 +10,7 @@ import logging
 import subprocess
 from pathlib import Path
 
+from marvel_sumo.children import run_child
 from marvel_sumo.errors import MarvelError
 
 log = logging.getLogger(__name__)
@@ -38,7 +39,7 @@ def run_tool(name: str, args: list[str], cwd: Path) -> str:
     """Run SUMO program ``name`` with ``args`` in ``cwd``; returns its combined output."""
     command = [binary(name), *args]
     log.info("running %s", " ".join(command))
-    done = subprocess.run(command, cwd=cwd, capture_output=True, text=True)
+    done = run_child(command, cwd=cwd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
     output = (done.stdout + done.stderr).strip()
     if done.returncode != 0:
         said = [line for line in output.splitlines() if line.strip()][-_TAIL_LINES:]
