@@ -158,4 +158,5 @@ def evaluate(scenario: Scenario, spec: PolicySpec, episodes: int = 10_000, seed:
         board.add(result)
         if progress and board.episodes % 500 == 0:
             results.set_postfix(team_sota=f"{board.team_sota:.3f}")
-    return board.summary(spec.name, engine.name, seed, time.perf_counter() - started)
+    summary = board.summary(spec.name, engine.name, seed, time.perf_counter() - started)
+    return {**summary, "options": spec.validate()}  # the policy's options, as coerced

@@ -39,7 +39,7 @@ def test_interval_never_collapses_when_every_episode_scores_the_same():
 def test_summary_follows_the_json_contract(b_first):
     summary = evaluate(b_first, PolicySpec("let"), 400, seed=3)
     assert set(summary) == {"scenario", "policy", "engine", "episodes", "seed", "team_sota",
-                            "team_sota_ci95", "all_on_time", "robots", "wall_s"}
+                            "team_sota_ci95", "all_on_time", "robots", "wall_s", "options"}
     assert summary["episodes"] == 400 and summary["engine"] == "graph"
     weighted = sum(r["weight"] * r["sota"] for r in summary["robots"])
     assert summary["team_sota"] == pytest.approx(weighted)

@@ -45,6 +45,13 @@ def add_run_options(parser: argparse.ArgumentParser, episodes: int) -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
 
 
+#: What the figures mean, printed under every table (DESIGN §1).
+LEGEND = ("  team SOTA = J = sum of weight x P(robot on time): the team's stochastic on-time "
+          "arrival score;\n  all on time = share of episodes where every robot met its budget. "
+          "Budgets and times are in\n  the network's free-flow time unit (minutes for most TNTP "
+          "networks, 0.01 h for SiouxFalls;\n  'marvel-sumo convert' prints the unit it assumes).")
+
+
 def print_json(document: dict) -> None:
     json.dump(document, sys.stdout, indent=None)
     sys.stdout.write("\n")
@@ -53,8 +60,10 @@ def print_json(document: dict) -> None:
 def print_summary(summary: dict) -> None:
     """The evaluation summary as a readable table."""
     low, high = summary["team_sota_ci95"]
-    print(f"{summary['policy']} on {summary['scenario']} ({summary['engine']} engine, "
-          f"{summary['episodes']} episodes, seed {summary['seed']}, {summary['wall_s']:.1f} s)")
+    options = ", ".join(f"{k}={v}" for k, v in summary.get("options", {}).items())
+    print(f"{summary['policy']}{f' ({options})' if options else ''} on {summary['scenario']} "
+          f"({summary['engine']} engine, {summary['episodes']} episodes, seed {summary['seed']}, "
+          f"{summary['wall_s']:.1f} s)")
     print(f"  team SOTA   {summary['team_sota']:.4f}  (95% CI {low:.4f} - {high:.4f})")
     print(f"  all on time {summary['all_on_time']:.4f}")
     print(f"  {'robot':<6}{'od':>14}{'budget':>9}{'weight':>8}{'sota':>8}{'mean time':>11}"
@@ -66,3 +75,4 @@ def print_summary(summary: dict) -> None:
         path = f"{'-'.join(map(str, top['path']))} ({top['share']:.0%})" if top else "-"
         print(f"  {r['id']:<6}{od:>14}{r['budget']:>9.3f}{r['weight']:>8.2f}{r['sota']:>8.4f}"
               f"{mean:>11}  {path}")
+    print(LEGEND)

@@ -8,7 +8,7 @@ from pathlib import Path
 
 from marvel_sumo import validate
 from marvel_sumo.atomic import write_text
-from marvel_sumo.cli.common import add_run_options, print_json
+from marvel_sumo.cli.common import LEGEND, add_run_options, print_json
 from marvel_sumo.evaluate import evaluate
 from marvel_sumo.policies.base import PolicySpec
 from marvel_sumo.report import comparison_table, plot_comparison
@@ -42,6 +42,7 @@ def run(args) -> int:
         print_json({"comparison": summaries})
     else:
         print(comparison_table(summaries))
+        print(LEGEND)
     if args.output is not None:
         write_text(args.output, json.dumps({"comparison": summaries}, indent=1))
         print(f"wrote {args.output}", file=notes)

@@ -7,7 +7,9 @@ from pathlib import Path
 from marvel_sumo import validate
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.network import open_network, resolve_network
+from marvel_sumo.cli.common import print_json
 from marvel_sumo.scenario import save_scenario, team_scenario
+from marvel_sumo.scenario.files import scenario_document
 
 
 def register(sub) -> None:
@@ -21,6 +23,7 @@ def register(sub) -> None:
                         help="fraction of edges that are uncertain (default 0.1)")
     parser.add_argument("--seed", type=validate.seed, default=0,
                         help="seed of the team and cost model")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
 
 
@@ -37,6 +40,9 @@ def run(args) -> int:
     if Path(spec).exists():
         spec = str(Path(resolve_network(spec)).resolve())
     save_scenario(scenario, args.output, network=spec)
+    if args.json:
+        print_json({"output": str(args.output), **scenario_document(scenario, spec)})
+        return 0
     for i in range(len(scenario.robots)):
         print(scenario.describe_robot(i))
     print(f"wrote {args.output}")

@@ -26,6 +26,7 @@ def register(sub) -> None:
                          help="share of the trip table simulated (default: the units table's)")
     convert.add_argument("--seed", type=validate.seed, default=0,
                          help="seed of od2trips and the layout")
+    convert.add_argument("--json", action="store_true", help="print the bundle's map as JSON")
     convert.add_argument("--force", action="store_true",
                          help="replace an existing bundle (its calibration.json is lost)")
     convert.set_defaults(func=_convert)
@@ -69,6 +70,11 @@ def _convert(args) -> int:
     network = open_network(args.network)
     bundle = convert_network(network, args.output, args.demand_scale, args.seed)
     demand = bundle.document["demand"]
+    if args.json:
+        document = {k: v for k, v in bundle.document.items() if k != "edges"}
+        print_json({"output": str(args.output), "wall_s": round(time.perf_counter() - started, 3),
+                    **document})
+        return 0
     print(f"{network.name}: {network.num_edges} links, {network.num_nodes} nodes -> "
           f"{bundle.file('net')}")
     print(f"  units: {bundle.units.note}")
