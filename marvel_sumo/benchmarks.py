@@ -7,8 +7,11 @@ Targets (issue 2): 10,000 episodes of `let` for a 2-robot SiouxFalls team in ≤
 from __future__ import annotations
 
 import resource
+import sys
 import time
 import tracemalloc
+
+from tqdm import tqdm
 
 from marvel_sumo.evaluate import evaluate
 from marvel_sumo.network import open_network
@@ -25,20 +28,27 @@ def _peak_traced(scenario: Scenario, policy: str, episodes: int) -> float:
 
 
 def core_benchmark(networks: tuple[str, ...] = ("SiouxFalls", "Winnipeg"), policy: str = "let",
-                   episodes: int = 10_000) -> list[dict]:
+                   episodes: int = 10_000, progress: bool = False) -> list[dict]:
     """Wall time of ``episodes`` episodes per network, and traced peak memory at 1k vs 10k."""
     rows = []
+    # Three timed runs per network (the timing, then memory at 1/10 and at all episodes).
+    bar = tqdm(total=len(networks) * 3, desc="bench", unit="run", disable=not progress,
+               file=sys.stderr)
     for name in networks:
         scenario = team_scenario(open_network(name))
         started = time.perf_counter()
         summary = evaluate(scenario, PolicySpec(policy), episodes, seed=0)
         wall = time.perf_counter() - started
+        bar.update()
         small = _peak_traced(scenario, policy, max(episodes // 10, 1))
+        bar.update()
         large = _peak_traced(scenario, policy, episodes)
+        bar.update()
         rows.append({"network": name, "policy": policy, "episodes": episodes,
                      "wall_s": round(wall, 2), "episodes_per_s": round(episodes / wall),
                      "team_sota": round(summary["team_sota"], 4),
                      "peak_mib_small": round(small, 2), "peak_mib_large": round(large, 2),
                      "max_rss_mib": round(resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
                                           / 1024, 1)})
+    bar.close()
     return rows

@@ -22,7 +22,7 @@ def run(args) -> int:
     # One core, as the targets are stated (numpy's BLAS threads are not used by the engine).
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    rows = core_benchmark(tuple(args.networks), args.policy, args.episodes)
+    rows = core_benchmark(tuple(args.networks), args.policy, args.episodes, progress=True)
     if args.json:
         print_json({"benchmark": "core", "rows": rows})
         return 0

@@ -112,7 +112,7 @@ def _calibrate(args) -> int:
     bundle = Bundle.load(args.bundle)
     validate.check_output(args.output or bundle.directory / "calibration.json", "--output")
     document = calibrate(bundle, args.seeds, min_samples=args.min_samples,
-                         workers=args.workers)
+                         workers=args.workers, progress=True)
     path = write_calibration(document, args.output or bundle.directory / "calibration.json")
     print(f"calibrated {len(document['edges'])} links of {bundle.name} over {args.seeds} SUMO "
           f"runs; {document['too_few']} had too few observations")

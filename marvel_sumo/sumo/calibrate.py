@@ -18,12 +18,14 @@ from __future__ import annotations
 import json
 import logging
 import shutil
+import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from marvel_sumo.atomic import write_text
 from marvel_sumo.children import staging_dir
@@ -64,7 +66,7 @@ def _run_seed(bundle: Bundle, seed: int, end_s: float, folder: Path) -> dict[str
 
 
 def calibrate(bundle: Bundle, seeds: int = 3, end_s: float | None = None,
-              min_samples: int = MIN_SAMPLES, workers: int = 1) -> dict:
+              min_samples: int = MIN_SAMPLES, workers: int = 1, progress: bool = False) -> dict:
     """Measure every link of ``bundle``; returns the calibration document (network time unit)."""
     end_s = end_s or bundle.document["demand"].get("period_s", 3600.0)
     samples: dict[str, list[float]] = {}
@@ -72,7 +74,8 @@ def calibrate(bundle: Bundle, seeds: int = 3, end_s: float | None = None,
     try:
         with ThreadPoolExecutor(max(1, workers)) as pool:
             runs = pool.map(lambda s: _run_seed(bundle, s, end_s, tmp), range(seeds))
-            for run in runs:
+            for run in tqdm(runs, total=seeds, desc=f"calibrate {bundle.name}", unit="SUMO run",
+                            disable=not progress, file=sys.stderr):
                 for edge, values in run.items():
                     samples.setdefault(edge, []).extend(values)
     finally:

@@ -31,9 +31,11 @@ import json
 import logging
 import os
 import shutil
+import sys
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from marvel_sumo.children import staging_dir
 from marvel_sumo.errors import InputError
@@ -255,4 +257,7 @@ def cached_bundle(network: RoadNetwork, demand_scale: float | None = None, seed:
             reason = str(exc)
         log.warning("cached bundle %s is damaged (%s); converting again", folder, reason)
         shutil.rmtree(folder)
-    return convert_network(network, folder, demand_scale, seed)
+    # Converting a large network takes a while: say so before the first episode's bar moves.
+    with tqdm(total=1, desc=f"converting {network.name} for SUMO (once; cached in {folder})",
+              bar_format="{desc}", file=sys.stderr, leave=False):
+        return convert_network(network, folder, demand_scale, seed)
