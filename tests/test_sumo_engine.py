@@ -40,8 +40,9 @@ class Probe:
     records: list = field(default_factory=list)
 
     def reset(self, scenario, seed):
+        # ``seed`` is the policy's derived seed; the test sets ``closed`` from the episode's.
         self.inner.reset(scenario, seed)
-        self.scenario, self.closed = scenario, np.flatnonzero(~sample_open(scenario, seed))
+        self.scenario = scenario
         self.reached: set[int] = set()
 
     def decide(self, obs):
@@ -70,8 +71,9 @@ def _check_reveals(engine, scenario, seeds) -> list:
     reveals = []
     for seed in seeds:
         probe.records.clear()
-        result = engine.run_episode(scenario, probe, seed)
         is_open = sample_open(scenario, seed)
+        probe.closed = np.flatnonzero(~is_open)
+        result = engine.run_episode(scenario, probe, seed)
         net = scenario.network
         for outcome in result.robots:
             edges = [net.edge(u, v) for u, v in zip(outcome.path, outcome.path[1:])]

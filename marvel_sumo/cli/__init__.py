@@ -34,6 +34,14 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _clear_progress_bars() -> None:
+    """Close the bars an error left open, so the error is the one line the user sees."""
+    tqdm = sys.modules.get("tqdm")
+    if tqdm is not None:
+        for bar in list(getattr(tqdm.tqdm, "_instances", ())):
+            bar.close()
+
+
 def main(argv: list[str] | None = None) -> int:
     args = build_parser().parse_args(argv)
     handle_sigterm()
@@ -42,9 +50,11 @@ def main(argv: list[str] | None = None) -> int:
     try:
         return int(args.func(args) or 0)
     except MarvelError as exc:
+        _clear_progress_bars()
         print(f"marvel-sumo {args.command}: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
+        _clear_progress_bars()
         print(f"marvel-sumo {args.command}: interrupted", file=sys.stderr)
         return 130
     except BrokenPipeError:

@@ -15,7 +15,8 @@ from dataclasses import dataclass
 import numpy as np
 
 from marvel_sumo.engine.knowledge import OPEN, Knowledge
-from marvel_sumo.engine.observation import ARRIVED, DECIDING, FAILED, MOVING, Observation, TeamView
+from marvel_sumo.engine.observation import (ARRIVED, DECIDING, FAILED, MOVING, Observation, TeamView,
+                                            policy_seed)
 from marvel_sumo.engine.result import (LATE, STEP_LIMIT, STRANDED, TIME_BOUND, EpisodeResult,
                                        Reveal, RobotOutcome)
 from marvel_sumo.engine.world import World
@@ -57,7 +58,8 @@ class GraphEngine:
         outcomes = [RobotOutcome(robot=i, path=[r.origin]) for i, r in enumerate(robots)]
         reveals: list[Reveal] = []
         traversals: list[defaultdict[int, int]] = [defaultdict(int) for _ in robots]
-        policy.reset(scenario, episode_seed)
+        policy.reset(scenario, policy_seed(episode_seed))
+        shown = knowledge.view()
         events = [(0.0, i) for i in range(len(robots))]
         heapq.heapify(events)
         while events:
@@ -93,7 +95,7 @@ class GraphEngine:
                     outcome.failure = failure
                     continue
                 obs = Observation(scenario=scenario, robot=i, node=node, time=now,
-                                  knowledge=knowledge, team=team, choices=choices,
+                                  knowledge=shown, team=team, choices=choices,
                                   path=tuple(outcome.path))
                 edge = int(policy.decide(obs))
                 if edge not in choices:

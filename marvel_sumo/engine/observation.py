@@ -6,10 +6,22 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from marvel_sumo.engine.knowledge import Knowledge
+from marvel_sumo.engine.knowledge import KnowledgeView
 from marvel_sumo.scenario.model import Scenario
 
 MOVING, DECIDING, ARRIVED, FAILED = "moving", "deciding", "arrived", "failed"
+_POLICY_STREAM = 0x706F6C  # "pol": the policy's seed stream, apart from the world's
+
+
+def policy_seed(episode_seed: int) -> int:
+    """The seed a policy's ``reset`` gets: derived from the episode seed, never equal to it.
+
+    The world draws closures and costs from the episode seed itself; a policy given that seed
+    could redraw the hidden truth. It gets a 63-bit seed from a separate `SeedSequence` stream
+    instead, still fixed by the episode (so runs stay reproducible).
+    """
+    words = np.random.SeedSequence([int(episode_seed), _POLICY_STREAM]).generate_state(2)
+    return (int(words[0]) << 31) ^ int(words[1])
 
 
 class TeamView:
@@ -38,14 +50,14 @@ class Observation:
 
     ``choices`` are the edges it may take: the open out-edges of ``node`` (all out-edges of the node
     a robot stands on are known, by the reveal rule) that the zone rule allows. The policy returns
-    one of them.
+    one of them. ``knowledge`` is read-only (`KnowledgeView`).
     """
 
     scenario: Scenario
     robot: int
     node: int
     time: float
-    knowledge: Knowledge
+    knowledge: KnowledgeView
     team: TeamView
     choices: np.ndarray
     path: tuple[int, ...]

@@ -41,7 +41,8 @@ import numpy as np
 from marvel_sumo.children import worker_init
 from marvel_sumo.engine.graph import allowed_choices
 from marvel_sumo.engine.knowledge import Knowledge
-from marvel_sumo.engine.observation import ARRIVED, DECIDING, FAILED, MOVING, Observation, TeamView
+from marvel_sumo.engine.observation import (ARRIVED, DECIDING, FAILED, MOVING, Observation, TeamView,
+                                            policy_seed)
 from marvel_sumo.engine.result import (LATE, STEP_LIMIT, STRANDED, TIME_BOUND, EpisodeResult,
                                        Reveal, RobotOutcome)
 from marvel_sumo.engine.world import sample_open
@@ -143,7 +144,7 @@ class SumoEngine:
         is_open = sample_open(scenario, episode_seed)
         command = sumo_command(view.bundle, sumo_seed(episode_seed), self.background,
                                *self._keep_options(episode_seed))
-        policy.reset(scenario, episode_seed)
+        policy.reset(scenario, policy_seed(episode_seed))
         with Simulation(command) as traci:
             if view.turns is None:
                 turns = successors(traci, view.ids)
@@ -303,7 +304,7 @@ class _Episode:
         if outcome.decisions >= self.max_steps:
             return self.fail(i, STEP_LIMIT)
         obs = Observation(scenario=self.scenario, robot=i, node=node, time=now,
-                          knowledge=self.knowledge, team=self.team, choices=choices,
+                          knowledge=self.knowledge.view(), team=self.team, choices=choices,
                           path=tuple(outcome.path))
         edge = int(self.policy.decide(obs))
         if edge not in choices:

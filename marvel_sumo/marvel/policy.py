@@ -72,6 +72,12 @@ class MarvelPolicy:
     _embedding: object = field(default=None, init=False, repr=False)
     _generator: torch.Generator | None = field(default=None, init=False, repr=False)
 
+    @staticmethod
+    def check_options(options: dict) -> None:
+        """Read a given checkpoint now, so a bad one is refused before any episode runs."""
+        if options.get("checkpoint"):
+            load_model(options["checkpoint"])
+
     @classmethod
     def from_model(cls, model: MarvelNet, card: dict, sample: bool = False) -> "MarvelPolicy":
         """A policy around an in-memory network (training, tests)."""

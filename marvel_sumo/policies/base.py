@@ -117,6 +117,8 @@ class PolicySpec:
         if dataclasses.is_dataclass(factory):
             options = check_fields(factory, options,
                                    lambda key: f"policy {self.name!r}: option {key!r}")
+        if hasattr(factory, "check_options"):  # e.g. a checkpoint is read before any episode
+            factory.check_options(options)
         return options
 
     def build(self) -> Policy:
