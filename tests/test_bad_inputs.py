@@ -232,7 +232,7 @@ def test_fetch_refuses_a_download_cut_short(tmp_path):
                           base_url=f"http://127.0.0.1:{server.server_port}")
     finally:
         server.shutdown()
-    assert not list((tmp_path / "nets").iterdir())
+    assert not (tmp_path / "nets").exists()
 
 
 # -- 4. checkpoints ---------------------------------------------------------------------------
@@ -348,6 +348,17 @@ def test_sigterm_to_simulate_leaves_no_child_process(tmp_path):
     assert child.returncode == 130
     _, alive = psutil.wait_procs(descendants, timeout=30)
     assert not alive, [p.cmdline()[:3] for p in alive]
+
+
+@pytest.mark.sumo
+def test_a_damaged_cached_bundle_is_rebuilt(tmp_path, monkeypatch, b_first):
+    from marvel_sumo.sumo import cached_bundle
+    from marvel_sumo.sumo.bundle import MAP_FILE
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    first = cached_bundle(b_first.network)
+    (first.directory / MAP_FILE).write_text("{ not json")
+    again = cached_bundle(b_first.network)
+    assert again.directory == first.directory and again.document == first.document
 
 
 # -- 6. convert never silently replaces a bundle ----------------------------------------------

@@ -9,9 +9,12 @@ bound is exact).
 
 from __future__ import annotations
 
+import contextlib
+import sys
 import time
 
 from marvel_sumo import validate
+from marvel_sumo.cli.common import print_json
 from marvel_sumo.engine.graph import GraphEngine
 from marvel_sumo.engine.sumo import SumoEngine
 from marvel_sumo.evaluate import evaluate
@@ -31,10 +34,22 @@ def register(sub) -> None:
                         help="SUMO episodes per policy for the comparison (default 30)")
     parser.add_argument("--episodes", type=validate.count, default=2000,
                         help="graph-engine episodes per policy for the comparison (default 2000)")
+    parser.add_argument("--json", action="store_true",
+                        help="print the comparisons as one JSON object (the account goes to stderr)")
     parser.set_defaults(func=run)
 
 
 def run(args) -> int:
+    if not args.json:
+        _run(args)
+        return 0
+    with contextlib.redirect_stdout(sys.stderr):
+        document = _run(args)
+    print_json(document)
+    return 0
+
+
+def _run(args) -> dict:
     started = time.perf_counter()
     scenario = load_scenario(SHIPPED / "illustrative_b_first.toml")
     print(f"Scenario {scenario.name}: robot B has priority.")
@@ -51,19 +66,23 @@ def run(args) -> int:
     for seed in NARRATED_SEEDS:
         print(narrate(scenario, engine.run_episode(scenario, policy, seed)))
     print(f"\nIn SUMO ({args.sumo_episodes} episodes per policy):")
-    print(comparison_table([evaluate(scenario, PolicySpec(name), args.sumo_episodes, seed=0,
-                                     engine=engine) for name in DEMO_POLICIES]))
+    in_sumo = [evaluate(scenario, PolicySpec(name), args.sumo_episodes, seed=0, engine=engine)
+               for name in DEMO_POLICIES]
+    print(comparison_table(in_sumo))
     print("  (SUMO's travel times include junctions and traffic, so they differ from the graph "
           "model's means;\n   policies trained or tuned on the graph model can lose there.)")
     calibrated = load_scenario(SHIPPED / CALIBRATED)
     print(f"\nIn SUMO again, the policies told SUMO's own travel times ({CALIBRATED}, from "
           "'marvel-sumo calibrate'):")
-    print(comparison_table([evaluate(calibrated, PolicySpec(name), args.sumo_episodes, seed=0,
-                                     engine=engine) for name in ("let", "marvel")]))
+    in_sumo_calibrated = [evaluate(calibrated, PolicySpec(name), args.sumo_episodes, seed=0,
+                                   engine=engine) for name in ("let", "marvel")]
+    print(comparison_table(in_sumo_calibrated))
     print(f"\nOn the graph engine ({args.episodes} episodes per policy; oracle = clairvoyant "
           "bound):")
     graph = GraphEngine()
-    print(comparison_table([evaluate(scenario, PolicySpec(name), args.episodes, seed=0,
-                                     engine=graph) for name in (*DEMO_POLICIES, "oracle")]))
+    on_graph = [evaluate(scenario, PolicySpec(name), args.episodes, seed=0, engine=graph)
+                for name in (*DEMO_POLICIES, "oracle")]
+    print(comparison_table(on_graph))
     print(f"\ndemo finished in {time.perf_counter() - started:.1f} s")
-    return 0
+    return {"sumo": in_sumo, "sumo_calibrated": in_sumo_calibrated, "graph": on_graph,
+            "wall_s": round(time.perf_counter() - started, 1)}

@@ -28,6 +28,7 @@ def fetch_network(name: str, to: Path | None = None, base_url: str = UPSTREAM,
         raise MarvelError(str(exc.args[0])) from None
     target_root = Path(to) if to is not None else user_data_dir()
     target = target_root / item.name
+    created = not target_root.exists()
     staging = staging_dir(target_root, item.name)  # stale ones of killed fetches are removed
     try:
         for file in item.files:
@@ -58,4 +59,6 @@ def fetch_network(name: str, to: Path | None = None, base_url: str = UPSTREAM,
     finally:
         if staging.exists():
             shutil.rmtree(staging, ignore_errors=True)
+        if created and target_root.is_dir() and not any(target_root.iterdir()):
+            target_root.rmdir()  # a failed fetch leaves nothing behind, not even the folder
     return target
