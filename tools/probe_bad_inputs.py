@@ -212,14 +212,14 @@ def classify(rc: int, err: str, written: list[str]) -> str:
     return "other"
 
 
-def run_case(argv: list[str], timeout: float = 300) -> tuple[str, int, str]:
+def run_case(argv: list[str], timeout: float) -> tuple[str, int, str]:
     with tempfile.TemporaryDirectory(prefix="marvel-probe-") as work:
         try:
             done = subprocess.run([*CLI, *argv], cwd=work, capture_output=True, text=True,
                                   timeout=timeout, stdin=subprocess.DEVNULL)
             rc, err = done.returncode, done.stderr
-        except subprocess.TimeoutExpired:
-            rc, err = -1, "timed out"
+        except subprocess.TimeoutExpired:  # the bad value was accepted and the work ran
+            return "silent", -1, f"still running after {timeout:g} s"
         written = [str(p) for p in Path(work).rglob("*")]
     return classify(rc, err, written), rc, err.strip().splitlines()[-1] if err.strip() else ""
 
@@ -300,12 +300,14 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--verbose", action="store_true", help="print every case")
     parser.add_argument("--no-faults", action="store_true", help="skip the signal cases")
+    parser.add_argument("--timeout", type=float, default=60.0,
+                        help="seconds a case may run before it counts as accepted (default 60)")
     args = parser.parse_args()
     results: list[tuple[int, str, str]] = []
     with tempfile.TemporaryDirectory(prefix="marvel-probe-inputs-") as folder:
         inputs = build_inputs(Path(folder))
         for number, label, argv in cases(inputs):
-            outcome, rc, last = run_case(argv)
+            outcome, rc, last = run_case(argv, args.timeout)
             results.append((number, label, outcome))
             if args.verbose or outcome != "clear":
                 print(f"[{number}] {label:<42} {outcome:<10} exit {rc}: {last[:110]}",
