@@ -73,8 +73,9 @@ def _on_sigterm(signum, frame) -> None:
 
 
 def handle_sigterm() -> None:
-    """Make SIGTERM behave like Ctrl-C in this process (call from the main thread)."""
-    signal.signal(signal.SIGTERM, _on_sigterm)
+    """Make SIGTERM behave like Ctrl-C in this process (only the main thread may set it)."""
+    if threading.current_thread() is threading.main_thread():
+        signal.signal(signal.SIGTERM, _on_sigterm)
 
 
 def worker_init(parent_pid: int) -> None:
