@@ -8,19 +8,22 @@ is handed to each worker once, by the pool's initializer.
 from __future__ import annotations
 
 import multiprocessing
+import os
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Callable, Iterable, Iterator
 
 from marvel_sumo.backends.base import ordered
+from marvel_sumo.children import worker_init
 from marvel_sumo.errors import MarvelError
 
 _CONTEXT = None
 
 
-def _set_context(context) -> None:
+def _set_context(context, parent_pid: int) -> None:
     global _CONTEXT
+    worker_init(parent_pid)  # ignore Ctrl-C, exit when the parent is gone
     _CONTEXT = context
 
 
@@ -44,7 +47,7 @@ class ProcessPool:
     def map(self, fn: Callable, items: Iterable, context=None) -> Iterator:
         pool = ProcessPoolExecutor(self.workers,
                                    mp_context=multiprocessing.get_context(self.start_method),
-                                   initializer=_set_context, initargs=(context,))
+                                   initializer=_set_context, initargs=(context, os.getpid()))
         try:
             yield from ordered(lambda item: pool.submit(_call, fn, item),
                                lambda future: future.result(), items, 4 * self.workers)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import os
 
+from marvel_sumo import validate
 from marvel_sumo.benchmarks import core_benchmark
 from marvel_sumo.cli.common import print_json
 
@@ -12,7 +13,7 @@ def register(sub) -> None:
     parser = sub.add_parser("bench", help="measure engine speed and memory (prints figures)")
     parser.add_argument("--networks", nargs="+", default=["SiouxFalls", "Winnipeg"])
     parser.add_argument("--policy", default="let")
-    parser.add_argument("--episodes", type=int, default=10_000)
+    parser.add_argument("--episodes", type=validate.count, default=10_000)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
 
@@ -21,7 +22,7 @@ def run(args) -> int:
     # One core, as the targets are stated (numpy's BLAS threads are not used by the engine).
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    rows = core_benchmark(tuple(args.networks), args.policy, args.episodes)
+    rows = core_benchmark(tuple(args.networks), args.policy, args.episodes, progress=True)
     if args.json:
         print_json({"benchmark": "core", "rows": rows})
         return 0

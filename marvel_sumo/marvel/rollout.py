@@ -33,6 +33,7 @@ from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
 from marvel_sumo.policies.expert import ToGoCache
 from marvel_sumo.policies.reliable import path_on_time
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 _SEED_MASK = (1 << 63) - 1
 _TIME_BOUND = 2.0  # like the graph engine: a robot still travelling after 2·T_j has failed
@@ -60,8 +61,8 @@ class TeamRollout:
         scouts: scout continuations tried besides LET (0 = the one-step rollout).
     """
 
-    samples: int = 32
-    scouts: int = 2
+    samples: int = ranged(32, 1)
+    scouts: int = ranged(2, 0)
     name: str = field(default="rollout", init=False)
     _tables: ToGoCache | None = field(default=None, init=False, repr=False)
     _seed: int = field(default=0, init=False, repr=False)

@@ -47,6 +47,7 @@ from marvel_sumo.policies.base import register
 from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.scenario.model import Scenario
+from marvel_sumo.validate import ranged
 
 
 _Z = np.linspace(-8.0, 8.0, 321)
@@ -248,8 +249,8 @@ class RaoSearch:
 @register("rao", "RAO*: AND/OR search over (node, knowledge) with exponential utility")
 @dataclass
 class RAO:
-    omega: float = 2.0
-    max_nodes: int = 2000
+    omega: float = ranged(2.0, 0, low_open=True)
+    max_nodes: int = ranged(2000, 1)
     name: str = field(default="rao", init=False)
     _heuristic: CostToGoCache | None = field(default=None, init=False, repr=False)
     _trees: LRU | None = field(default=None, init=False, repr=False)
