@@ -318,13 +318,18 @@ def test_stale_staging_folders_are_cleaned(tmp_path):
 
 
 def test_sigterm_stops_a_command_like_ctrl_c(tmp_path):
-    child = subprocess.Popen([*CLI, "evaluate", B_FIRST,
-                              "--policy", "rollout", "--episodes", "100000", "--json"],
-                             stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                             cwd=tmp_path)
-    time.sleep(3)
-    child.send_signal(signal.SIGTERM)
-    _, err = child.communicate(timeout=60)
+    log = tmp_path / "stderr.txt"
+    with log.open("w") as stderr:
+        child = subprocess.Popen([*CLI, "evaluate", B_FIRST, "--policy", "rollout",
+                                  "--episodes", "100000"],
+                                 stdout=subprocess.DEVNULL, stderr=stderr, text=True,
+                                 cwd=tmp_path)
+        deadline = time.monotonic() + 120
+        while "rollout on" not in log.read_text() and time.monotonic() < deadline:
+            time.sleep(0.2)  # until its progress bar shows: the episodes are running
+        child.send_signal(signal.SIGTERM)
+        child.wait(timeout=60)
+    err = log.read_text()
     assert child.returncode == 130, err
     assert err.strip().splitlines()[-1].endswith("interrupted")
 

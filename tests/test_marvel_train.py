@@ -17,7 +17,7 @@ from marvel_sumo.marvel.policy import MarvelPolicy
 from marvel_sumo.marvel.train import model_card, train
 from marvel_sumo.policies.base import PolicySpec
 
-SCOUT_SEEDS = (501, 502)
+SCOUT_SEEDS = (509, 511)  # train-split scout missions where the rollout expert detours
 SMALL = dict(dim=16, hidden=32, layers=2, expert_samples=16, eval_episodes=0, seed=3)
 
 
