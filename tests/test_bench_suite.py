@@ -57,7 +57,7 @@ def test_store_counts_only_complete_cells(tmp_path):
     store.put(record, on_time)
     assert store.done() == {cell.key}
     (store.cells / "abc.npy").write_bytes(b"half a cell")  # a cell cut short before its record
-    (store.cells / ".def.json.12.partial").write_text("{")
+    (store.cells / ".def.json.x1y2.tmp").write_text("{")  # an unfinished atomic write
     assert store.done() == {cell.key}
     assert np.array_equal(store.on_time(cell.key), on_time)
 

@@ -17,6 +17,7 @@ from marvel_sumo.marvel.policy import MarvelPolicy
 from marvel_sumo.marvel.train import model_card, train
 from marvel_sumo.policies.base import PolicySpec
 
+SCOUT_SEEDS = (509, 511)  # train-split scout missions where the rollout expert detours
 SMALL = dict(dim=16, hidden=32, layers=2, expert_samples=16, eval_episodes=0, seed=3)
 
 
@@ -28,6 +29,7 @@ def _team_sota(scenario, policy, episodes=300):
     return board.team_sota
 
 
+@pytest.mark.slow
 def test_short_training_raises_the_on_time_rate(tmp_path, b_first):
     config = TrainConfig(episodes=160, teams="scenario", **SMALL)
     torch.manual_seed(config.seed)
@@ -76,3 +78,36 @@ def test_shipped_illustrative_policy_reproduces_the_team_behaviour(request, scen
                      for seed in episode_seeds(0, 200))
     share = through_13 / 200
     assert share >= 0.9 if detour else share <= 0.1
+
+
+def _detour_share(policy, jobs, episodes=40):
+    engine = GraphEngine()
+    hits = [tail in engine.run_episode(s, policy, seed).robots[1].path
+            for s, tail in jobs for seed in episode_seeds(5, episodes)]
+    return sum(hits) / len(hits)
+
+
+@pytest.mark.slow
+def test_short_training_on_scout_missions_raises_the_detour_share(tmp_path, networks_dir):
+    """The mechanism the shipped policies rely on: trained on scout missions (with the rollout
+    expert's labels), the scout learns to pass the tail of the edge it can reveal."""
+    from marvel_sumo.network import open_network
+    from marvel_sumo.scenario import Scenario
+    from marvel_sumo.scenario.missions import mission_and_situation
+    from marvel_sumo.scenario.split import TRAIN
+
+    base = Scenario(name="SiouxFalls", network=open_network(str(networks_dir / "SiouxFalls")),
+                    robots=())
+    missions, jobs = [], []
+    for seed in SCOUT_SEEDS:
+        scenario, situation = mission_and_situation(base, "scout", seed, split=TRAIN)
+        missions.append(scenario)
+        jobs.append((scenario, int(base.network.tail[situation.edge])))
+    config = TrainConfig(episodes=60, teams="scenario", **{**SMALL, "expert_samples": 8})
+    torch.manual_seed(config.seed)
+    card = model_card(config, missions, 16 + len(NODE_FEATURES), "", {}, 0, 0)
+    before = _detour_share(MarvelPolicy.from_model(build_model(card).eval(), card), jobs)
+    train(missions, config, tmp_path / "scout.pt", progress=False)
+    after = _detour_share(MarvelPolicy(checkpoint=str(tmp_path / "scout.pt")), jobs)
+    print("detour share before", before, "after", after)
+    assert after >= before + 0.15, (before, after)

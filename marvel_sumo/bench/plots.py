@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 
+from marvel_sumo.atomic import write_with
 from marvel_sumo.bench.stats import Estimate
 
 
@@ -20,12 +21,8 @@ def _pyplot():
 
 
 def _save(figure, path: Path) -> None:
-    plt = _pyplot()
-    path.parent.mkdir(parents=True, exist_ok=True)
-    partial = path.with_name(f".{path.name}.partial")
-    figure.savefig(partial, format="png", dpi=120)
-    plt.close(figure)
-    partial.replace(path)
+    write_with(path, lambda temporary: figure.savefig(temporary, format="png", dpi=120))
+    _pyplot().close(figure)
 
 
 def grouped_bars(network: str, table: dict[str, dict[float, Estimate]],

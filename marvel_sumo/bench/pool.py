@@ -10,8 +10,11 @@ at once: a cell that was running is simply run again next time.
 from __future__ import annotations
 
 import multiprocessing
+import os
 from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Callable, Iterable, Iterator, TypeVar
+
+from marvel_sumo.children import worker_init
 
 Item = TypeVar("Item")
 Result = TypeVar("Result")
@@ -25,7 +28,8 @@ def run_unordered(function: Callable[[Item], Result], items: Iterable[Item], wor
             yield item, function(item)
         return
     context = multiprocessing.get_context("forkserver")
-    pool = ProcessPoolExecutor(workers, mp_context=context)
+    pool = ProcessPoolExecutor(workers, mp_context=context, initializer=worker_init,
+                               initargs=(os.getpid(),))  # ignore Ctrl-C, die with the parent
     finished_normally = False
     try:
         queue = iter(items)

@@ -23,7 +23,8 @@ from marvel_sumo.bench.cases import (ILLUSTRATIVE, ILLUSTRATIVE_TARGETS, MIRROR,
 from marvel_sumo.bench.cells import GRAPH, SUMO
 from marvel_sumo.bench.plots import grouped_bars, on_time_vs_budget
 from marvel_sumo.bench.stats import CellScores, Estimate, estimate, gap_share, load_cells, paired
-from marvel_sumo.bench.store import CellStore, write_atomic
+from marvel_sumo.atomic import write_text
+from marvel_sumo.bench.store import CellStore
 from marvel_sumo.bench.suite import ALL_POLICIES, BASELINES, MARVEL
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.policies.base import CLAIRVOYANT
@@ -441,7 +442,7 @@ def write_csv(cells: list[CellScores], path: Path) -> None:
                          "all_on_time": r.get("all_on_time"), "decisions": r.get("decisions"),
                          "wall_s": r.get("wall_s"), "decisions_per_s": r.get("decisions_per_s"),
                          "commit": r.get("commit"), "reason": r.get("reason", "")})
-    write_atomic(path, buffer.getvalue().encode())
+    write_text(path, buffer.getvalue())
 
 
 def write_report(store: CellStore, folder: str | Path, cells=None,
@@ -480,7 +481,7 @@ def write_report(store: CellStore, folder: str | Path, cells=None,
     except (KeyError, ValueError) as exc:
         raise MarvelError(f"{template}: bad placeholder {exc}") from None
     path = folder / "results.md"
-    write_atomic(path, text.encode())
+    write_text(path, text)
     return path
 
 

@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import io
 import json
-import os
 import subprocess
 import sys
 import time
@@ -19,17 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from marvel_sumo.atomic import write_text, write_with
 from marvel_sumo.errors import MarvelError
-
-
-def write_atomic(path: Path, data: bytes) -> None:
-    """Write ``data`` to ``path`` through a temporary file in the same folder and a rename."""
-    partial = path.with_name(f".{path.name}.{os.getpid()}.partial")
-    with open(partial, "wb") as handle:
-        handle.write(data)
-        handle.flush()
-        os.fsync(handle.fileno())
-    os.replace(partial, path)
 
 
 class CellStore:
@@ -55,8 +45,9 @@ class CellStore:
         key = record["key"]
         buffer = io.BytesIO()
         np.save(buffer, np.ascontiguousarray(on_time, dtype=np.uint8))
-        write_atomic(self.cells / f"{key}.npy", buffer.getvalue())
-        write_atomic(self.cells / f"{key}.json", json.dumps(record, indent=1).encode())
+        data = buffer.getvalue()
+        write_with(self.cells / f"{key}.npy", lambda path: path.write_bytes(data))
+        write_text(self.cells / f"{key}.json", json.dumps(record, indent=1))
 
     def record(self, key: str) -> dict:
         path = self.cells / f"{key}.json"
@@ -86,8 +77,7 @@ class CellStore:
         cells this process writes carry the same commit)."""
         run = {"command": command_line(), "commit": self.commit, "started": _now(),
                "config": config, "cells": sorted(keys)}
-        write_atomic(self.manifest_path, json.dumps({"runs": [*self.runs(), run]},
-                                                    indent=1).encode())
+        write_text(self.manifest_path, json.dumps({"runs": [*self.runs(), run]}, indent=1))
 
 
 def command_line() -> str:

@@ -9,11 +9,13 @@
 from __future__ import annotations
 
 import os
-import signal
 from pathlib import Path
 
+from marvel_sumo import validate
 from marvel_sumo.cli.common import print_json
 from marvel_sumo.errors import MarvelError
+
+_WHOLE = validate.option_type(validate.Range(0, integer=True))  # counts that may be 0
 
 
 def register(sub) -> None:
@@ -21,7 +23,7 @@ def register(sub) -> None:
                             "comparison and its report")
     parser.add_argument("--networks", nargs="+", default=["SiouxFalls", "Winnipeg"])
     parser.add_argument("--policy", default="let")
-    parser.add_argument("--episodes", type=int, default=10_000)
+    parser.add_argument("--episodes", type=validate.count, default=10_000)
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run_core)
     family = parser.add_subparsers(dest="bench_command", metavar="{suite,report}")
@@ -37,25 +39,25 @@ def _register_suite(family) -> None:
     p.add_argument("-o", "--output", type=Path, required=True,
                    help="the run's folder (cells/, cells.csv; resumes from what is there)")
     p.add_argument("--networks", nargs="+", default=list(PAPER_NETWORKS))
-    p.add_argument("--cases", type=int, default=d.cases, help=f"team cases per network and tf "
+    p.add_argument("--cases", type=_WHOLE, default=d.cases, help=f"team cases per network and tf "
                    f"(default {d.cases})")
-    p.add_argument("--episodes", type=int, default=d.episodes,
+    p.add_argument("--episodes", type=validate.count, default=d.episodes,
                    help=f"episodes per cell (default {d.episodes})")
     p.add_argument("--screened", nargs="*", default=list(d.screened),
                    help=f"policies run on fewer episodes (default {' '.join(d.screened)})")
-    p.add_argument("--screen-episodes", type=int, default=d.screen_episodes,
+    p.add_argument("--screen-episodes", type=validate.count, default=d.screen_episodes,
                    help=f"episodes per cell of a screened policy (default {d.screen_episodes})")
-    p.add_argument("--scouts", type=int, default=d.scouts,
+    p.add_argument("--scouts", type=_WHOLE, default=d.scouts,
                    help=f"scout missions per network (default {d.scouts})")
-    p.add_argument("--mirrors", type=int, default=d.mirrors,
+    p.add_argument("--mirrors", type=_WHOLE, default=d.mirrors,
                    help=f"mirror missions (scouting does not pay) per network "
                    f"(default {d.mirrors})")
-    p.add_argument("--illustrative-episodes", type=int, default=d.illustrative_episodes)
+    p.add_argument("--illustrative-episodes", type=_WHOLE, default=d.illustrative_episodes)
     p.add_argument("--policies", nargs="+", default=list(ALL_POLICIES))
-    p.add_argument("--tf", type=float, nargs="+", default=list(d.tfs),
+    p.add_argument("--tf", type=validate.positive, nargs="+", default=list(d.tfs),
                    help="robot A's budget factors (default 0.95 1.0 1.05)")
-    p.add_argument("--workers", type=int, default=1, help="worker processes (default 1)")
-    p.add_argument("--seed", type=int, default=0, help="the seed teams are drawn from")
+    p.add_argument("--workers", type=validate.count, default=1, help="worker processes (default 1)")
+    p.add_argument("--seed", type=validate.seed, default=0, help="the seed teams are drawn from")
     p.add_argument("--ablations", default=d.ablations,
                    help="folder of <Network>_<variant>.pt ablation checkpoints")
     p.add_argument("--sumo", action="store_true", help="also run a few cases in SUMO (slow)")
@@ -105,19 +107,13 @@ def run_suite(args) -> int:
     if args.plan:
         return _plan(cells, store, args)
     store.add_run(config.as_dict(), [c.key for c in cells])
-    prepare_sumo(cells)
-    # A `kill` is handled like Ctrl-C: the workers are stopped, every finished cell is on disk.
-    signal.signal(signal.SIGTERM, _interrupt)
+    prepare_sumo(cells)  # `kill` is Ctrl-C (`children.handle_sigterm`): finished cells stay
     outcome = run_cells(cells, store, args.workers, progress=args.progress)
     print(f"{outcome.computed} cells computed, {outcome.skipped} already on disk, in "
           f"{args.output}")
     path = write_report(store, args.report or args.output)
     print(f"report: {path}")
     return 0
-
-
-def _interrupt(signum, frame) -> None:
-    raise KeyboardInterrupt
 
 
 def _plan(cells, store, args) -> int:
@@ -156,7 +152,7 @@ def run_core(args) -> int:
     # One core, as the targets are stated (numpy's BLAS threads are not used by the engine).
     if hasattr(os, "sched_setaffinity"):
         os.sched_setaffinity(0, {min(os.sched_getaffinity(0))})
-    rows = core_benchmark(tuple(args.networks), args.policy, args.episodes)
+    rows = core_benchmark(tuple(args.networks), args.policy, args.episodes, progress=True)
     if args.json:
         print_json({"benchmark": "core", "rows": rows})
         return 0

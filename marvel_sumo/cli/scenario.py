@@ -10,9 +10,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
+from marvel_sumo import validate
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.network import open_network, resolve_network
+from marvel_sumo.cli.common import print_json
 from marvel_sumo.scenario import save_scenario, team_scenario
+from marvel_sumo.scenario.files import scenario_document
 from marvel_sumo.scenario.missions import KINDS
 
 
@@ -22,17 +25,20 @@ def register(sub) -> None:
     parser.add_argument("--kind", choices=KINDS, default="random",
                         help="random team (default), scout or mirror mission, or mixed")
     parser.add_argument("-o", "--output", type=Path, required=True, help="scenario file (TOML)")
-    parser.add_argument("--robots", type=int, default=2, help="team size (default 2)")
-    parser.add_argument("--tf", type=float, default=1.0,
+    parser.add_argument("--robots", type=validate.count, default=2, help="team size (default 2)")
+    parser.add_argument("--tf", type=validate.positive, default=1.0,
                         help="budget factor of the high-priority robot (default 1.0; scout and "
                              "mirror missions draw their own)")
-    parser.add_argument("--fraction", type=float, default=0.1,
+    parser.add_argument("--fraction", type=validate.probability, default=0.1,
                         help="fraction of edges that are uncertain (default 0.1)")
-    parser.add_argument("--seed", type=int, default=0, help="seed of the team and cost model")
+    parser.add_argument("--seed", type=validate.seed, default=0,
+                        help="seed of the team and cost model")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
 
 
 def run(args) -> int:
+    validate.check_output(args.output, "--output")
     if args.robots < 1:
         raise MarvelError("--robots must be at least 1")
     from marvel_sumo.scenario.missions import mission_and_situation
@@ -54,6 +60,13 @@ def run(args) -> int:
     if Path(spec).exists():
         spec = str(Path(resolve_network(spec)).resolve())
     save_scenario(scenario, args.output, network=spec)
+    if args.json:
+        extra = {} if situation is None else {"situation": {
+            "edge": scenario.network.edge_label(situation.edge), "p": situation.p,
+            "branch": int(scenario.network.node_ids[situation.branch]),
+            "team_gain": situation.team_gain}}
+        print_json({"output": str(args.output), **scenario_document(scenario, spec), **extra})
+        return 0
     for i in range(len(scenario.robots)):
         print(scenario.describe_robot(i))
     if situation is not None:

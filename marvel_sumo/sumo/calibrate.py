@@ -17,13 +17,18 @@ from __future__ import annotations
 
 import json
 import logging
+import shutil
+import sys
 import tempfile
 import xml.etree.ElementTree as ET
 from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
+from marvel_sumo.atomic import write_text
+from marvel_sumo.children import staging_dir
 from marvel_sumo.sumo.bundle import Bundle
 from marvel_sumo.sumo.session import sumo_command
 from marvel_sumo.sumo.tools import run_tool
@@ -61,16 +66,20 @@ def _run_seed(bundle: Bundle, seed: int, end_s: float, folder: Path) -> dict[str
 
 
 def calibrate(bundle: Bundle, seeds: int = 3, end_s: float | None = None,
-              min_samples: int = MIN_SAMPLES, workers: int = 1) -> dict:
+              min_samples: int = MIN_SAMPLES, workers: int = 1, progress: bool = False) -> dict:
     """Measure every link of ``bundle``; returns the calibration document (network time unit)."""
     end_s = end_s or bundle.document["demand"].get("period_s", 3600.0)
     samples: dict[str, list[float]] = {}
-    with tempfile.TemporaryDirectory(prefix="marvel-calibrate-") as tmp:
+    tmp = staging_dir(Path(tempfile.gettempdir()), "marvel-calibrate")  # stale ones removed
+    try:
         with ThreadPoolExecutor(max(1, workers)) as pool:
-            runs = pool.map(lambda s: _run_seed(bundle, s, end_s, Path(tmp)), range(seeds))
-            for run in runs:
+            runs = pool.map(lambda s: _run_seed(bundle, s, end_s, tmp), range(seeds))
+            for run in tqdm(runs, total=seeds, desc=f"calibrate {bundle.name}", unit="SUMO run",
+                            disable=not progress, file=sys.stderr):
                 for edge, values in run.items():
                     samples.setdefault(edge, []).extend(values)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
     units = bundle.units
     observed = {label: np.asarray(samples.get(link["sumo"], ()), dtype=float)
                 for label, link in bundle.links.items()}
@@ -104,8 +113,4 @@ def calibrate(bundle: Bundle, seeds: int = 3, end_s: float | None = None,
 
 def write_calibration(document: dict, path: str | Path) -> Path:
     """Write ``document`` atomically (a temporary file renamed into place)."""
-    path = Path(path)
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(document, indent=1))
-    tmp.replace(path)
-    return path
+    return write_text(path, json.dumps(document, indent=1))
