@@ -31,6 +31,7 @@ from marvel_sumo.policies.base import CLAIRVOYANT
 
 TEMPLATE = Path(__file__).resolve().parents[2] / "docs" / "results.template.md"
 TARGET_HALF = 0.01
+MIN_CASES = 10  # below this, an interval over cases says little (it can even be 0)
 #: Paper Table I (SiouxFalls, tf = 1.0): team on-time rate of each variant.
 PAPER_ABLATIONS = {"marvel": "63 %", "no_attention": "40 %", "node2vec": "no convergence",
                    "no_entropy": "57 %", "no_ce": "62 %"}
@@ -246,7 +247,8 @@ def _sizes(verdicts: list) -> str:
     for network, tf, diff, best, _ in verdicts:
         if diff is None:
             continue
-        met = "yes" if _half(diff) <= TARGET_HALF else "no"
+        met = ("too few cases to tell" if diff.cases < MIN_CASES else
+               "yes" if _half(diff) <= TARGET_HALF else "no")
         rows.append(f"| {network} | {tf:g} | {diff.cases} | {diff.episodes} | "
                     f"{diff.mean:+.4f} | {_half(diff):.4f} | {diff.half_episode:.4f} | {met} |")
     return "\n".join(rows) if len(rows) > 2 else "No paired differences (MARVEL not run)."
