@@ -117,8 +117,10 @@ def run(args) -> int:
         print_json({"output": str(args.output), **card})
         return 0
     metrics = card["metrics"]
+    on_time = metrics.get("train_on_time_last100")
     print(f"wrote {args.output} ({card['episodes_done']} episodes, "
-          f"{card['train_wall_s']:.0f} s, training on-time {metrics['train_on_time_last100']:.3f})")
+          f"{card['train_wall_s']:.0f} s wall, {card.get('train_cpu_s', 0):.0f} s CPU"
+          + (f", training on-time {on_time:.3f})" if on_time is not None else ")"))
     for name, entry in metrics.get("evaluation", {}).items():
         print(f"  {name}: team SOTA {entry['team_sota']:.4f} (LET {entry['let_team_sota']:.4f}, "
               f"{entry['episodes']} episodes)")

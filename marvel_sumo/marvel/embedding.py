@@ -167,11 +167,15 @@ class AdaptiveEmbedding:
         if self._network is not scenario.network:
             self._network = scenario.network
             self._cache = LRU(self.capacity)
-            self._reference = self.skipgram.fit(neighbour_pairs(scenario, None),
-                                                scenario.network.num_nodes)
+            self._start(scenario)
         destinations = tuple(sorted({r.destination for r in scenario.robots}))
         return self._cache.get((knowledge.closed_key, destinations),
                                lambda: self._fit(scenario, knowledge, destinations))
+
+    def _start(self, scenario: Scenario) -> None:
+        """Once per network: the reference embedding every later fit is aligned to."""
+        self._reference = self.skipgram.fit(neighbour_pairs(scenario, None),
+                                            scenario.network.num_nodes)
 
     def _fit(self, scenario: Scenario, knowledge: Knowledge, destinations: tuple[int, ...]
              ) -> np.ndarray:
@@ -239,7 +243,7 @@ class Node2VecEmbedding:
 
 
 @dataclass
-class IncrementalEmbedding:
+class IncrementalEmbedding(AdaptiveEmbedding):
     """The adaptive embedding updated by warm starts (module docstring), cached like
     `AdaptiveEmbedding`.
 
@@ -248,30 +252,12 @@ class IncrementalEmbedding:
             when the network has more nodes).
     """
 
-    skipgram: SkipGram = field(default_factory=SkipGram)
     starts: int = 150
-    capacity: int = 256
-    _network: RoadNetwork | None = field(default=None, init=False, repr=False)
     _model: Word2Vec | None = field(default=None, init=False, repr=False)
-    _cache: LRU | None = field(default=None, init=False, repr=False)
 
-    @property
-    def misses(self) -> int:
-        return self._cache.misses if self._cache is not None else 0
-
-    @property
-    def dim(self) -> int:
-        return self.skipgram.dim
-
-    def vectors(self, scenario: Scenario, knowledge: Knowledge) -> np.ndarray:
-        """``[N, dim]`` for the current knowledge and the team's destinations."""
-        if self._network is not scenario.network:
-            self._network = scenario.network
-            self._cache = LRU(self.capacity)
-            self._model = self.skipgram.model(neighbour_pairs(scenario, None))
-        destinations = tuple(sorted({r.destination for r in scenario.robots}))
-        return self._cache.get((knowledge.closed_key, destinations),
-                               lambda: self._update(scenario, knowledge, destinations))
+    def _start(self, scenario: Scenario) -> None:
+        """Once per network: the reference skip-gram model every update starts from."""
+        self._model = self.skipgram.model(neighbour_pairs(scenario, None))
 
     def _starts(self, num_nodes: int, destination: int) -> np.ndarray | None:
         if num_nodes <= self.starts:
@@ -279,8 +265,8 @@ class IncrementalEmbedding:
         rng = np.random.default_rng([self.skipgram.seed, destination, 0xE3B])
         return np.sort(rng.choice(num_nodes, self.starts, replace=False))
 
-    def _update(self, scenario: Scenario, knowledge: Knowledge, destinations: tuple[int, ...]
-                ) -> np.ndarray:
+    def _fit(self, scenario: Scenario, knowledge: Knowledge, destinations: tuple[int, ...]
+             ) -> np.ndarray:
         blocked = knowledge.state == CLOSED if knowledge.closed_key else None
         n = scenario.network.num_nodes
         corpus = []

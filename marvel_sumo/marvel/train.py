@@ -362,7 +362,8 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
         bar.close()
     model.eval()
     wall = wall_before + time.perf_counter() - clock
-    metrics = {**history, "train_on_time_last100": float(np.mean(recent)) if recent else None,
+    metrics = {**history, "train_on_time_last100": float(np.mean(recent)) if recent else
+               history.get("train_on_time_last100"),
                "train_wall_s": round(wall, 1)}
     if config.eval_episodes:
         card = model_card(config, scenarios, builder.node_dim, command, metrics,
