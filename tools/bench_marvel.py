@@ -96,6 +96,12 @@ def latency(args) -> None:
               "destinations or newly closed edge set)")
 
 
+def spec_of(text: str) -> PolicySpec:
+    """``name`` or ``name:key=value:...`` (e.g. ``rollout:samples=12:scouts=1``)."""
+    name, *options = text.split(":")
+    return PolicySpec(name, dict(option.split("=", 1) for option in options))
+
+
 def _scores(scenario, spec, seeds) -> np.ndarray:
     return np.array([r.team_sota for r in run_episodes(scenario, spec, seeds)])
 
@@ -119,7 +125,7 @@ def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
     """
     scores: dict[str, np.ndarray] = {}
     walls: dict[str, float] = {}
-    specs = {name: PolicySpec(name) for name in names}
+    specs = {name: spec_of(name) for name in names}
     if marvel is not None:
         specs = {"marvel": marvel, **specs}
         names = list(specs)
@@ -192,7 +198,7 @@ def heldout(args) -> None:
                  Path(args.cache) if args.cache else None)
         if args.kind != "random":
             for name in (["marvel"] if args.marvel else []) + list(args.policies):
-                spec = marvel if name == "marvel" else PolicySpec(name)
+                spec = marvel if name == "marvel" else spec_of(name)
                 print(f"  detour share {name:<10} {_detour_share(jobs, scout_nodes, spec):.1%}")
 
 
