@@ -19,7 +19,7 @@ from marvel_sumo.network.road import RoadNetwork
 from marvel_sumo.sumo.units import Units
 
 MAP_FILE = "bundle.json"
-FORMAT = 2
+FORMAT = 3
 
 
 @dataclass(frozen=True, eq=False)

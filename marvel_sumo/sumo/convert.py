@@ -32,6 +32,8 @@ import logging
 import os
 import shutil
 import tempfile
+import xml.etree.ElementTree as ET
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -47,28 +49,83 @@ from marvel_sumo.sumo.units import ASSUMED_SPEED_MS, Units, units_for
 
 log = logging.getLogger(__name__)
 
+#: The per-lane capacity lanes are derived at (veh/h), unless ``--lane-capacity`` says otherwise.
 VEH_PER_LANE_HOUR = 1800.0
-MAX_LANES = 3
 CONNECTOR_LENGTH_M = 10.0
 #: Demand is written for this many trip-table periods, so long episodes keep their traffic.
 DEMAND_PERIODS = 2
+#: Seconds a vehicle may wait at one place before SUMO teleports it (gridlock relief; counted).
+TELEPORT_S = 300.0
+ASSIGNMENTS = ("auto", "flow", "none")
 
 VEHICLE_TYPES = {
     "background": {"vClass": "passenger", "speedDev": "0.1", "color": "yellow"},
     # Robots drive without driver imperfection; the engine sets each robot's speed factor.
     "robot": {"vClass": "passenger", "speedDev": "0", "sigma": "0", "color": "red"},
 }
+#: Device parameters per vehicle type. Background vehicles get SUMO's rerouting device from the
+#: engine only where their assigned route meets a closure (a device on every vehicle would
+#: reroute all of them at insertion and undo the equilibrium assignment).
+VEHICLE_PARAMS: dict[str, dict[str, str]] = {}
 
 
-def link_table(network: RoadNetwork, units: Units) -> dict[str, np.ndarray]:
-    """Per edge: SUMO length (m), speed (m/s), lanes, free-flow seconds and the connector flag."""
+@dataclass(frozen=True)
+class ConvertOptions:
+    """How a TNTP network becomes SUMO traffic (all recorded in ``bundle.json``).
+
+    Attributes:
+        demand_scale: share s of the trip table simulated; capacities are scaled by s too
+            (None: the units table's value).
+        seed: seeds the layout, od2trips and the assignment.
+        lane_capacity: veh/h per lane; lanes = max(1, round(capacity · s / lane_capacity)).
+        signals: let netconvert guess traffic lights where a junction needs them (--tls.guess).
+        assignment: "flow" routes the background to the ``_flow.tntp`` equilibrium
+            (:mod:`~marvel_sumo.sumo.assign`), "none" leaves unrouted trips, "auto" = "flow"
+            where the network has a flow file.
+        match_free_flow: set link speeds so SUMO's uncongested link times (junctions included)
+            equal the network's free-flow times (:mod:`~marvel_sumo.sumo.freeflow`).
+        teleport_s: SUMO's --time-to-teleport (seconds; teleports are counted and reported).
+        validate: compare the bundle's traffic with the equilibrium (:mod:`~.validate`).
+    """
+
+    demand_scale: float | None = None
+    seed: int = 0
+    lane_capacity: float = VEH_PER_LANE_HOUR
+    signals: bool = True
+    assignment: str = "auto"
+    match_free_flow: bool = False
+    teleport_s: float = TELEPORT_S
+    validate: bool = False
+
+    def check(self) -> None:
+        if self.demand_scale is not None and self.demand_scale < 0:
+            raise InputError(None, f"demand scale must be >= 0, got {self.demand_scale}",
+                             key="demand-scale")
+        if self.lane_capacity <= 0:
+            raise InputError(None, f"lane capacity must be > 0 veh/h, got {self.lane_capacity}",
+                             key="lane-capacity")
+        if self.assignment not in ASSIGNMENTS:
+            raise InputError(None, f"assignment must be one of {ASSIGNMENTS}, got "
+                             f"{self.assignment!r}", key="assignment")
+        if self.teleport_s <= 0:
+            raise InputError(None, "time-to-teleport must be > 0 s (teleports are counted)",
+                             key="teleport")
+
+
+def link_table(network: RoadNetwork, units: Units, scale: float = 1.0,
+               lane_capacity: float = VEH_PER_LANE_HOUR) -> dict[str, np.ndarray]:
+    """Per edge: SUMO length (m), speed (m/s), lanes, free-flow seconds and the connector flag.
+
+    Lanes carry the link's capacity at the demand scale: ``capacity · scale / lane_capacity``,
+    rounded, at least one, so volume / capacity in SUMO is the network's.
+    """
     seconds = units.seconds(network.free_flow_time.astype(float))
     length = units.metres(network.length.astype(float), network.free_flow_time.astype(float))
     connector = seconds <= 0
     length = np.where(connector, CONNECTOR_LENGTH_M, length)
     length = np.where(length > 0, length, seconds * units.assumed_speed_ms)
     speed = np.where(connector, ASSUMED_SPEED_MS, length / np.where(connector, 1.0, seconds))
-    lanes = np.clip(np.rint(network.capacity / VEH_PER_LANE_HOUR), 1, MAX_LANES).astype(int)
+    lanes = np.maximum(1, np.rint(network.capacity * scale / lane_capacity)).astype(int)
     return {"length_m": length, "speed_ms": speed, "lanes": lanes, "free_flow_s": seconds,
             "connector": connector}
 
@@ -130,76 +187,124 @@ def _check_net(network: RoadNetwork, net_file: Path, ids: list[str], table: dict
                                 f"{table['length_m'][e]:.2f} m")
 
 
-def _write_bundle(network: RoadNetwork, folder: Path, units: Units, scale: float, seed: int
-                  ) -> dict:
-    plain = folder / "plain"
-    plain.mkdir()
-    ids = [network.edge_label(e) for e in range(network.num_edges)]
-    table = link_table(network, units)
-    xy, layout = node_positions(network, table["length_m"], seed)
-    plainxml.write_nodes(plain / "net.nod.xml", ((str(n), x, y) for n, (x, y) in
-                                                 zip(network.node_ids, xy)))
-    plainxml.write_edges(plain / "net.edg.xml", (
+def netconvert(folder: Path, signals: bool) -> Path:
+    """Build ``net.net.xml`` in ``folder`` from its ``plain/`` files (turnarounds everywhere:
+    the graph model allows u-turns; netconvert leaves them out at geometry-like nodes)."""
+    run_tool("netconvert", ["--node-files", "plain/net.nod.xml", "--edge-files",
+                            "plain/net.edg.xml", "--connection-files", "plain/zones.con.xml",
+                            "--no-turnarounds.geometry", "false", "--tls.guess",
+                            "true" if signals else "false", "--no-warnings",
+                            "--output-file", "net.net.xml"], folder)
+    return folder / "net.net.xml"
+
+
+def write_edges(network: RoadNetwork, folder: Path, ids: list[str], table: dict) -> None:
+    """``plain/net.edg.xml`` from the link table (rewritten when speeds are matched)."""
+    plainxml.write_edges(folder / "plain" / "net.edg.xml", (
         {"id": ids[e], "from": str(network.node_ids[network.tail[e]]),
          "to": str(network.node_ids[network.head[e]]), "numLanes": table["lanes"][e],
          "speed": table["speed_ms"][e], "length": table["length_m"][e]}
         for e in range(network.num_edges)))
+
+
+def _signals(net_file: Path) -> int:
+    return sum(1 for _, element in ET.iterparse(net_file) if element.tag == "tlLogic")
+
+
+def _write_bundle(network: RoadNetwork, folder: Path, units: Units, options: ConvertOptions
+                  ) -> dict:
+    from marvel_sumo.sumo.assign import ROUTES_FILE, assign_to_flows
+    from marvel_sumo.sumo.freeflow import match_free_flow
+    scale, seed = options.demand_scale, options.seed
+    plain = folder / "plain"
+    plain.mkdir()
+    ids = [network.edge_label(e) for e in range(network.num_edges)]
+    table = link_table(network, units, scale, options.lane_capacity)
+    xy, layout = node_positions(network, table["length_m"], seed)
+    plainxml.write_nodes(plain / "net.nod.xml", ((str(n), x, y) for n, (x, y) in
+                                                 zip(network.node_ids, xy)))
+    write_edges(network, folder, ids, table)
     plainxml.write_deleted_connections(plain / "zones.con.xml",
                                        _through_zone_turns(network, ids))
-    run_tool("netconvert", ["--node-files", "plain/net.nod.xml", "--edge-files",
-                            "plain/net.edg.xml", "--connection-files", "plain/zones.con.xml",
-                            "--no-turnarounds.geometry", "false", "--no-warnings",
-                            "--output-file", "net.net.xml"], folder)
+    plainxml.write_vtypes(folder / "vtypes.add.xml", VEHICLE_TYPES, VEHICLE_PARAMS)
+    netconvert(folder, options.signals)
     _check_net(network, folder / "net.net.xml", ids, table)
+    speeds = None
+    if options.match_free_flow:
+        speeds = match_free_flow(network, folder, ids, table, options.signals)
     missing = _missing_turns(network, folder / "net.net.xml", ids)
     if missing:
         log.info("%s: netconvert built no turn for %d of the graph's turns, e.g. %s",
                  network.name, len(missing), missing[0])
     demand = _demand(network, folder, units, scale, seed)
-    plainxml.write_vtypes(folder / "vtypes.add.xml", VEHICLE_TYPES)
     files = {"net": "net.net.xml", "vtypes": "vtypes.add.xml", "config": "bundle.sumocfg",
              "nodes": "plain/net.nod.xml", "edges": "plain/net.edg.xml",
              "connections": "plain/zones.con.xml"}
+    assignment = options.assignment
+    if assignment == "auto":
+        assignment = "flow" if network.flow_volume is not None else "none"
+    if assignment == "flow" and network.flow_volume is None:
+        raise InputError(network.sources.get("net"), "assignment 'flow' needs the network's "
+                         "_flow.tntp (equilibrium volumes)", key="assignment")
     if demand["trips"]:
         files.update(trips="background.trips.xml", taz="taz.xml", od="demand.od.xml")
+        if assignment == "flow":
+            demand["assignment"] = assign_to_flows(
+                network, ids, units.seconds(network.flow_cost.astype(float)), folder, scale,
+                units.demand_period_s, DEMAND_PERIODS, seed)
+            files["routes"] = ROUTES_FILE
+        else:
+            demand["assignment"] = {"method": "none: unrouted trips, routed by SUMO at "
+                                              "insertion on current travel times"}
     inputs = {"net-file": files["net"], "additional-files": files["vtypes"]}
-    if "trips" in files:
-        inputs["route-files"] = files["trips"]
+    if demand["trips"]:
+        inputs["route-files"] = files.get("routes", files.get("trips"))
     plainxml.write_config(folder / files["config"], inputs, {
-        "junction-taz": "true", "time-to-teleport": "-1", "ignore-route-errors": "true"})
+        "junction-taz": "true", "time-to-teleport": f"{options.teleport_s:g}",
+        "ignore-route-errors": "true", "device.rerouting.with-taz": "true"})
     links = {ids[e]: {"sumo": ids[e], "length_m": round(float(table["length_m"][e]), 3),
                       "speed_ms": round(float(table["speed_ms"][e]), 4),
                       "lanes": int(table["lanes"][e]),
                       "free_flow_s": round(float(table["free_flow_s"][e]), 4),
                       "connector": bool(table["connector"][e])}
              for e in range(network.num_edges)}
+    if speeds is not None:
+        for e in range(network.num_edges):
+            links[ids[e]]["uncongested_s"] = round(float(speeds["uncongested_s"][e]), 3)
     return {"format": FORMAT, "network": network.name, "sources": network.sources,
             "units": units.as_dict(), "layout": layout, "demand": demand, "files": files,
+            "options": asdict(options), "signals": _signals(folder / "net.net.xml"),
             "zones": [int(n) for n in network.node_ids[network.is_zone]],
-            "lanes_rule": f"round(capacity / {VEH_PER_LANE_HOUR:g}) in [1, {MAX_LANES}]",
+            "lanes_rule": f"max(1, round(capacity x {scale:g} / {options.lane_capacity:g}))",
+            "free_flow_match": None if speeds is None else speeds["summary"],
             "connector_length_m": CONNECTOR_LENGTH_M, "missing_turns": missing, "edges": links}
 
 
 def convert_network(network: RoadNetwork, output: str | Path, demand_scale: float | None = None,
-                    seed: int = 0, units: Units | None = None) -> Bundle:
+                    seed: int = 0, units: Units | None = None,
+                    options: ConvertOptions | None = None) -> Bundle:
     """Convert ``network`` into a SUMO bundle in ``output`` (replacing a bundle already there).
 
     Args:
         demand_scale: share of the trip table simulated; default: the units table's value.
         seed: seeds the generated layout (networks without coordinates) and od2trips.
         units: override the units table.
+        options: the remaining conversion options (``demand_scale`` and ``seed`` win).
     """
     output = Path(output)
     units = units or units_for(network)
-    scale = units.demand_scale if demand_scale is None else float(demand_scale)
-    if scale < 0:
-        raise InputError(None, f"demand scale must be >= 0, got {scale}", key="demand-scale")
+    options = replace(options or ConvertOptions(), seed=seed, demand_scale=float(
+        units.demand_scale if demand_scale is None else demand_scale))
+    options.check()
     if output.exists() and any(output.iterdir()) and not (output / MAP_FILE).exists():
         raise InputError(output, "exists and is not a SUMO bundle; choose an empty folder")
     output.parent.mkdir(parents=True, exist_ok=True)
     work = Path(tempfile.mkdtemp(prefix=f".{output.name}.", dir=output.parent))
     try:
-        document = _write_bundle(network, work, units, scale, seed)
+        document = _write_bundle(network, work, units, options)
+        if options.validate:
+            from marvel_sumo.sumo.validate import validate_bundle
+            document["validation"] = validate_bundle(Bundle(work.resolve(), document), network)
         _write_json(work / MAP_FILE, document)
         if output.exists():
             old = output.with_name(f".{output.name}.old.{os.getpid()}")
@@ -213,7 +318,7 @@ def convert_network(network: RoadNetwork, output: str | Path, demand_scale: floa
             shutil.rmtree(work)
     log.info("wrote SUMO bundle of %s to %s (%d background trips)", network.name, output,
              document["demand"]["trips"])
-    return Bundle(output, document)
+    return Bundle(output.resolve(), document)
 
 
 def _write_json(path: Path, document: dict) -> None:
@@ -222,9 +327,10 @@ def _write_json(path: Path, document: dict) -> None:
     tmp.replace(path)
 
 
-def fingerprint(network: RoadNetwork, demand_scale: float | None, seed: int) -> str:
+def fingerprint(network: RoadNetwork, demand_scale: float | None, seed: int,
+                options: ConvertOptions | None = None) -> str:
     """A digest of the network's data and the conversion options (the bundle cache key)."""
-    digest = hashlib.sha256(f"{FORMAT}|{network.name}|{demand_scale}|{seed}".encode())
+    digest = hashlib.sha256(f"{FORMAT}|{network.name}|{demand_scale}|{seed}|{options}".encode())
     links = network.links
     for column in (links.init, links.term, links.capacity, links.length, links.free_flow_time):
         digest.update(np.ascontiguousarray(column).tobytes())
@@ -240,10 +346,10 @@ def cache_dir() -> Path:
     return Path(base) / "marvel_sumo" / "bundles"
 
 
-def cached_bundle(network: RoadNetwork, demand_scale: float | None = None, seed: int = 0
-                  ) -> Bundle:
+def cached_bundle(network: RoadNetwork, demand_scale: float | None = None, seed: int = 0,
+                  options: ConvertOptions | None = None) -> Bundle:
     """The bundle of ``network`` with these options, converted on first use and cached."""
-    folder = cache_dir() / f"{network.name}-{fingerprint(network, demand_scale, seed)}"
+    folder = cache_dir() / f"{network.name}-{fingerprint(network, demand_scale, seed, options)}"
     if (folder / MAP_FILE).exists():
         return Bundle.load(folder)
-    return convert_network(network, folder, demand_scale, seed)
+    return convert_network(network, folder, demand_scale, seed, options=options)

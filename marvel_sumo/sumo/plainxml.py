@@ -70,11 +70,15 @@ def write_taz_relations(path: Path, relations: list[tuple[str, str, float]],
     return _write(root, path)
 
 
-def write_vtypes(path: Path, types: dict[str, dict[str, str]]) -> Path:
-    """``<additional>`` holding one ``<vType>`` per name with the given attributes."""
+def write_vtypes(path: Path, types: dict[str, dict[str, str]],
+                 params: dict[str, dict[str, str]] | None = None) -> Path:
+    """``<additional>`` holding one ``<vType>`` per name with the given attributes and
+    ``<param>`` children (``params[name]``: key -> value, e.g. device assignment)."""
     root = ET.Element("additional")
     for name, attributes in types.items():
-        ET.SubElement(root, "vType", id=name, attrib=attributes)
+        vtype = ET.SubElement(root, "vType", id=name, attrib=attributes)
+        for key, value in (params or {}).get(name, {}).items():
+            ET.SubElement(vtype, "param", key=key, value=value)
     return _write(root, path)
 
 
@@ -93,4 +97,32 @@ def write_config(path: Path, inputs: dict[str, str], processing: dict[str, str])
         element = ET.SubElement(root, section)
         for key, value in values.items():
             ET.SubElement(element, key, value=value)
+    return _write(root, path)
+
+
+def write_edge_values(path: Path, attribute: str, intervals: Iterable[tuple[float, float]],
+                      values: dict[str, float]) -> Path:
+    """``<data>`` edge data: ``attribute`` = value per edge, the same in every interval.
+
+    SUMO reads this shape as weights (``--weight-files``, attribute ``traveltime``) and
+    routeSampler as counts (``--edgedata-files``, attribute ``entered``).
+    """
+    root = ET.Element("data")
+    for k, (begin, end) in enumerate(intervals):
+        interval = ET.SubElement(root, "interval", id=f"{attribute}{k}", begin=_num(begin),
+                                 end=_num(end))
+        for edge, value in values.items():
+            ET.SubElement(interval, "edge", attrib={"id": edge, attribute: f"{value:.6g}"})
+    return _write(root, path)
+
+
+def write_edge_taz(path: Path, zones: dict[str, tuple[list[str], list[str]]]) -> Path:
+    """``<tazs>`` whose zones are edge sets: zone id -> (source edges, sink edges)."""
+    root = ET.Element("tazs")
+    for zone, (sources, sinks) in zones.items():
+        taz = ET.SubElement(root, "taz", id=zone)
+        for edge in sources:
+            ET.SubElement(taz, "tazSource", id=edge, weight="1")
+        for edge in sinks:
+            ET.SubElement(taz, "tazSink", id=edge, weight="1")
     return _write(root, path)

@@ -18,6 +18,7 @@ from marvel_sumo.sumo.tools import SumoToolError, binary
 log = logging.getLogger(__name__)
 
 STEP_LENGTH_S = 1.0
+DEFAULT_TELEPORT_S = 300.0
 #: The only class still allowed on a closed edge; ordinary traffic and robots are not.
 CLOSED_TO = ["authority"]
 
@@ -26,17 +27,24 @@ _open: list["Simulation"] = []
 
 def sumo_command(bundle: Bundle, seed: int, background: bool = True,
                  additional: Iterable[Path] = (), extra: Iterable[str] = ()) -> list[str]:
-    """The ``sumo`` arguments of a headless, seeded, teleport-free run of ``bundle``."""
+    """The ``sumo`` arguments of a headless, seeded run of ``bundle``.
+
+    Background vehicles are routed to their destination junction (``--junction-taz``) by their
+    rerouting device (``--device.rerouting.with-taz``): at insertion, around closed edges. A
+    vehicle stuck for the bundle's time-to-teleport is teleported (and counted by the engine).
+    """
     additional_files = [str(bundle.file("vtypes")), *map(str, additional)]
+    teleport_s = bundle.document.get("options", {}).get("teleport_s", DEFAULT_TELEPORT_S)
     command = [binary("sumo"), "--net-file", str(bundle.file("net")),
                "--additional-files", ",".join(additional_files),
                "--seed", str(int(seed)), "--step-length", f"{STEP_LENGTH_S:g}",
-               "--time-to-teleport", "-1", "--junction-taz", "--ignore-route-errors",
+               "--time-to-teleport", f"{teleport_s:g}", "--junction-taz",
+               "--device.rerouting.with-taz", "--ignore-route-errors",
                "--collision.action", "warn", "--no-step-log", "--no-warnings",
                "--duration-log.disable"]
-    trips = bundle.file("trips")
-    if background and trips is not None:
-        command += ["--route-files", str(trips)]
+    routes = bundle.file("routes") or bundle.file("trips")
+    if background and routes is not None:
+        command += ["--route-files", str(routes)]
     return command + list(extra)
 
 

@@ -47,3 +47,19 @@ def run_tool(name: str, args: list[str], cwd: Path) -> str:
         if line.startswith("Warning"):
             log.debug("%s: %s", name, line)
     return output
+
+
+def run_script(name: str, args: list[str], cwd: Path) -> str:
+    """Run SUMO's Python tool ``tools/NAME`` (e.g. ``routeSampler.py``) with this interpreter."""
+    import sys
+    script = Path(binary("sumo")).parents[1] / "tools" / name
+    if not script.is_file():
+        raise SumoToolError(f"{name}: not found in {script.parent} (reinstall eclipse-sumo)")
+    command = [sys.executable, str(script), *args]
+    log.info("running %s", " ".join(command))
+    done = subprocess.run(command, cwd=cwd, capture_output=True, text=True)
+    output = (done.stdout + done.stderr).strip()
+    if done.returncode != 0:
+        said = [line for line in output.splitlines() if line.strip()][-_TAIL_LINES:]
+        raise SumoToolError(f"{name} failed (exit {done.returncode}): " + " | ".join(said))
+    return output
