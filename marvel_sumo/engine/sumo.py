@@ -2,24 +2,33 @@
 
 An episode (scenario, episode seed):
 
-1. Closures come from :func:`~marvel_sumo.engine.world.sample_open` with the episode seed, as in
-   the graph engine, and are applied in SUMO to all traffic before the first step.
-2. Background traffic (the bundle's unrouted trips, routed by SUMO around the closures) runs for
-   ``warmup_s`` seconds; then the robots start, all at once: robot time 0.
-3. A robot *arrives at a node* at its decision point: when its driving distance along its route
-   to the junction at the end of its last planned edge is at most ``lookahead_m`` (the place it
-   must choose its turn). Only then are that node's out-edge states read from SUMO through
-   libsumo into the team knowledge, and the policy asked. As in the graph engine, all robots
-   arriving in the same simulation step reveal first, then decide in robot order. The route is
-   kept as [current edge, next edge].
+1. The background traffic starts from the bundle's warm state (:mod:`marvel_sumo.sumo.warm`:
+   ``warmup_s`` seconds of traffic, saved once), with SUMO's seed and later departures varied by
+   the episode seed. Without background the robots start in an empty network at time 0.
+2. Closures come from :func:`~marvel_sumo.engine.world.sample_open` with the episode seed, as in
+   the graph engine, and are applied in SUMO to all traffic before the first step. Background
+   vehicles whose route meets a closure get SUMO's rerouting device and are rerouted when they
+   enter the network (or at once, for those of the warm state), to their destination junction;
+   vehicles standing on a closed edge are taken out, and vehicles that start on a closed edge or
+   that no route takes around the closures are dropped: all are counted (:class:`Traffic`).
+3. The robots start, all at once: robot time 0. A robot *arrives at a node* at its decision
+   point: when its driving distance along its route to the junction at the end of its last
+   planned edge is at most its lookahead (the place it must choose its turn: ``lookahead_m``,
+   more on multi-lane edges so the robot can reach its turning lane). Only then are that node's
+   out-edge states read from SUMO through libsumo into the team knowledge, and the policy asked.
+   As in the graph engine, all robots arriving in the same simulation step reveal first, then
+   decide in robot order. The route is kept as [current edge, next edge].
 4. Times are SUMO's clock converted to the scenario's time unit (the bundle's units table);
    budgets are compared in that unit. A robot still travelling after ``time_bound_factor ·
    budget`` is removed and fails ("time_bound"); one with no open out-edge it can turn onto is
-   removed and fails ("stranded").
+   removed and fails ("stranded"); one SUMO teleports out of a jam fails ("teleported"); one
+   that leaves the network at the end of its route away from its destination missed its
+   decision point and fails ("missed_turn").
 
-Robots are vehicles of the bundle's ``robot`` type; each robot's speed factor is drawn from the
-episode seed (``1 + robot_speed_dev · z``, truncated at ±2 deviations). SUMO's own seed is drawn
-from the episode seed too, so the same seed gives the same result. One simulation runs per
+Robots are vehicles of the bundle's ``robot`` type. Their speed factor is redrawn on every edge
+they enter (``1 + robot_speed_dev · z``, z standard normal truncated at ±2, drawn from the
+episode seed, the robot and its edge count), so robot times vary per edge as in the graph model.
+Each result carries the episode's traffic figures (:class:`Traffic`). One simulation runs per
 process; :meth:`SumoEngine.episodes` runs episodes in parallel in worker processes.
 """
 
@@ -31,7 +40,7 @@ import weakref
 from collections import deque
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-from dataclasses import dataclass, replace
+from dataclasses import dataclass, field, replace
 from pathlib import Path
 from typing import Iterable, Iterator
 
@@ -48,14 +57,20 @@ from marvel_sumo.scenario.model import Scenario
 from marvel_sumo.sumo.bundle import Bundle
 from marvel_sumo.sumo.convert import cached_bundle, fingerprint
 from marvel_sumo.sumo.plainxml import write_edge_data
-from marvel_sumo.sumo.session import (Simulation, close_edges, edge_is_open, successors,
-                                      sumo_command)
+from marvel_sumo.sumo.session import (STEP_LENGTH_S, Simulation, close_edges, edge_is_open,
+                                      successors, sumo_command)
+from marvel_sumo.sumo.warm import episode_options, warm_state
 
 log = logging.getLogger(__name__)
 
-#: A robot that left the simulation without reaching its destination (a collision teleport).
-VANISHED = "vanished"
+#: A robot SUMO teleported out of a jam (it skipped edges, so its decisions are void).
+TELEPORTED = "teleported"
+#: A robot that reached the end of its route away from its destination: it passed its
+#: decision point within one step (a lookahead too short for its speed).
+MISSED_TURN = "missed_turn"
 _SUMO_SEED_STREAM, _SPEED_STREAM = 11, 12
+#: Metres a robot needs per lane it may have to cross to reach its turning lane.
+LANE_CHANGE_M = 60.0
 
 
 def sumo_seed(episode_seed: int) -> int:
@@ -69,14 +84,40 @@ def robot_vehicle(robot_id: str) -> str:
 
 
 @dataclass
+class Traffic:
+    """What SUMO's traffic did in one episode (counts of vehicles, robot seconds)."""
+
+    teleports: int = 0
+    cleared: int = 0        # background vehicles standing on a closed edge at the start
+    rerouted: int = 0       # background vehicles sent around a closure
+    dropped: int = 0        # background vehicles no route takes around the closures
+    robot_insertion_delay_s: list[float] = field(default_factory=list)
+    robot_time_loss_s: list[float] = field(default_factory=list)
+
+
+@dataclass(eq=False)
+class SumoEpisodeResult(EpisodeResult):
+    """An :class:`EpisodeResult` with the episode's :class:`Traffic`."""
+
+    traffic: Traffic = field(default_factory=Traffic)
+
+    def __eq__(self, other) -> bool:
+        return (isinstance(other, EpisodeResult) and self.seed == other.seed
+                and self.robots == other.robots and self.reveals == other.reveals
+                and getattr(other, "traffic", self.traffic) == self.traffic)
+
+
+@dataclass
 class _NetView:
-    """What one process keeps about a bundle: SUMO ids, and lane lengths and turns as SUMO built
-    them (read at the first start)."""
+    """What one process keeps about a bundle: SUMO ids, and lane lengths, lanes and turns as
+    SUMO built them (read at the first start)."""
 
     bundle: Bundle
     ids: list[str]
     index: dict[str, int]
     length_m: np.ndarray | None = None
+    lanes: np.ndarray | None = None
+    speed_ms: np.ndarray | None = None
     turns: list[frozenset[int]] | None = None
 
 
@@ -93,13 +134,17 @@ class SumoEngine:
             bundle, converted on first use.
         demand_scale: the share of the trip table when the bundle is converted on demand.
         background: run the bundle's background traffic.
-        robot_speed_dev: standard deviation of the robots' speed factors (0: all drive at 1.0).
-        lookahead_m: the decision point's distance before the junction (metres).
-        warmup_s: seconds of background traffic before the robots start.
+        robot_speed_dev: standard deviation of the robots' per-edge speed factors (0: 1.0).
+        lookahead_m: the decision point's least distance before the junction (metres); more on
+            multi-lane edges (:data:`LANE_CHANGE_M` per lane) and never under two steps of
+            driving at the edge's top speed.
+        warmup_s: seconds of background traffic before the robots start (the warm state).
         time_bound_factor: a robot still travelling after ``factor · budget`` fails.
         max_steps: decisions allowed per robot (default ``4 · |V|``).
         workers: worker processes for :meth:`episodes` (1: run in this process).
         keep: a folder for SUMO's own outputs per episode (tripinfo, edge data).
+        fcd: a folder for the robots' floating-car data and vehroutes per episode.
+        gui: run in sumo-gui through TraCI (one episode at a time; needs a display).
     """
 
     bundle: str | None = None
@@ -107,12 +152,23 @@ class SumoEngine:
     background: bool = True
     robot_speed_dev: float = 0.1
     lookahead_m: float = 150.0
-    warmup_s: float = 300.0
+    warmup_s: float = 900.0
     time_bound_factor: float = 2.0
     max_steps: int | None = None
     workers: int = 1
     keep: str | None = None
+    fcd: str | None = None
+    gui: bool = False
     name: str = "sumo"
+
+    def __post_init__(self) -> None:
+        if self.lookahead_m <= 0:
+            raise MarvelError(f"the lookahead must be > 0 m, got {self.lookahead_m:g}")
+        if self.robot_speed_dev < 0 or self.robot_speed_dev >= 0.5:
+            raise MarvelError(f"the robots' speed deviation must be in [0, 0.5), got "
+                              f"{self.robot_speed_dev:g}")
+        if self.gui and self.workers > 1:
+            raise MarvelError("--gui shows one simulation: use --workers 1")
 
     # -- bundle ----------------------------------------------------------------------------
     def resolve_bundle(self, scenario: Scenario) -> Bundle:
@@ -134,44 +190,76 @@ class SumoEngine:
             _VIEWS[key] = view
         return view
 
+    def lookahead(self, view: _NetView) -> np.ndarray:
+        """Per edge, the decision point's distance before its end (metres)."""
+        top = view.speed_ms * (1 + 2 * self.robot_speed_dev) * STEP_LENGTH_S
+        return np.maximum.reduce([np.full(len(view.ids), self.lookahead_m), 2 * top,
+                                  LANE_CHANGE_M * view.lanes])
+
+    def prepare(self, scenario: Scenario) -> Bundle:
+        """Resolve the bundle and make its warm state (once, before any worker starts)."""
+        bundle = self.resolve_bundle(scenario)
+        if self.background and self.warmup_s > 0 and bundle.file("trips") is not None:
+            warm_state(bundle, self.warmup_s)
+        return bundle
+
     # -- one episode -----------------------------------------------------------------------
     def run_episode(self, scenario: Scenario, policy, episode_seed: int) -> EpisodeResult:
         """One episode of ``policy`` on ``scenario`` in SUMO, the truth drawn from the seed."""
         view = self._view(scenario)
         is_open = sample_open(scenario, episode_seed)
+        start = []
+        if self.background and self.warmup_s > 0 and view.bundle.file("trips") is not None:
+            start = episode_options(view.bundle, self.warmup_s)
+        additional, outputs = self._output_options(scenario, episode_seed)
         command = sumo_command(view.bundle, sumo_seed(episode_seed), self.background,
-                               *self._keep_options(episode_seed))
+                               additional, [*start, *outputs])
         policy.reset(scenario, episode_seed)
-        with Simulation(command) as traci:
+        with Simulation(command, gui=self.gui) as traci:
             if view.turns is None:
                 turns = successors(traci, view.ids)
                 view.turns = [frozenset(view.index[s] for s in t if s in view.index)
                               for t in turns]
                 view.length_m = np.array([traci.lane.getLength(f"{sid}_0") for sid in view.ids])
-            close_edges(traci, [view.ids[e] for e in np.flatnonzero(~is_open)])
-            if self.background and self.warmup_s > 0:
-                traci.simulationStep(self.warmup_s)
-            return _Episode(self, scenario, policy, episode_seed, view, traci).run()
+                view.lanes = np.array([traci.edge.getLaneNumber(sid) for sid in view.ids])
+                view.speed_ms = np.array([traci.lane.getMaxSpeed(f"{sid}_0")
+                                          for sid in view.ids])
+            closed = [view.ids[e] for e in np.flatnonzero(~is_open)]
+            close_edges(traci, closed)
+            episode = _Episode(self, scenario, policy, episode_seed, view, traci, set(closed))
+            return episode.run()
 
-    def _keep_options(self, episode_seed: int) -> tuple[list[Path], list[str]]:
-        if not self.keep:
-            return [], []
-        folder = Path(self.keep)
-        folder.mkdir(parents=True, exist_ok=True)
+    def _output_options(self, scenario: Scenario, episode_seed: int
+                        ) -> tuple[list[Path], list[str]]:
+        additional, options = [], []
         tag = f"{episode_seed:x}"
-        additional = write_edge_data(folder / f"edgedata.{tag}.add.xml",
-                                     str((folder / f"edgedata.{tag}.xml").resolve()), 60.0)
-        return [additional], ["--tripinfo-output", str(folder / f"tripinfo.{tag}.xml")]
+        if self.keep:
+            folder = Path(self.keep)
+            folder.mkdir(parents=True, exist_ok=True)
+            additional.append(write_edge_data(folder / f"edgedata.{tag}.add.xml",
+                                              str((folder / f"edgedata.{tag}.xml").resolve()),
+                                              60.0))
+            options += ["--tripinfo-output", str(folder / f"tripinfo.{tag}.xml")]
+        if self.fcd:
+            folder = Path(self.fcd)
+            folder.mkdir(parents=True, exist_ok=True)
+            robots = ",".join(robot_vehicle(r.id) for r in scenario.robots)
+            options += ["--fcd-output", str(folder / f"fcd.{tag}.xml"),
+                        "--device.fcd.explicit", robots,
+                        "--vehroute-output", str(folder / f"vehroutes.{tag}.xml"),
+                        "--device.vehroute.explicit", robots,
+                        "--vehroute-output.exit-times"]
+        return additional, options
 
     # -- many episodes ---------------------------------------------------------------------
     def episodes(self, scenario: Scenario, spec, seeds: Iterable[int]) -> Iterator[EpisodeResult]:
         """Results for ``seeds`` in order; ``workers > 1`` runs them in worker processes."""
+        bundle = self.prepare(scenario)  # convert and warm once, here, not in every worker
         if self.workers <= 1:
             policy = spec.build()
             for seed in seeds:
                 yield self.run_episode(scenario, policy, seed)
             return
-        bundle = self.resolve_bundle(scenario)  # convert once, here, not in every worker
         engine = replace(self, bundle=str(bundle.directory), workers=1)
         context = multiprocessing.get_context("forkserver")
         pool = ProcessPoolExecutor(self.workers, mp_context=context, initializer=_start_worker,
@@ -204,11 +292,105 @@ def _worker_episode(seed: int) -> EpisodeResult:
     return engine.run_episode(scenario, policy, seed)
 
 
+class _Closures:
+    """Keeps background traffic off the episode's closed edges (the rerouting device)."""
+
+    def __init__(self, traci, view: _NetView, closed: set[str], traffic: Traffic,
+                 robots: set[str]) -> None:
+        self.traci, self.view, self.closed, self.traffic = traci, view, closed, traffic
+        self.robots = robots
+
+    def start(self) -> None:
+        """Vehicles of the warm state: off closed edges, routed around the closures."""
+        traci = self.traci
+        for vehicle in traci.vehicle.getIDList():
+            if traci.vehicle.getRoadID(vehicle) in self.closed or (
+                    traci.vehicle.getRoadID(vehicle).startswith(":")
+                    and self._next_edge(vehicle) in self.closed):
+                traci.vehicle.remove(vehicle)
+                self.traffic.cleared += 1
+            else:
+                self.reroute(vehicle)
+        self.loaded(traci.simulation.getLoadedIDList())
+
+    def _next_edge(self, vehicle: str) -> str | None:
+        route = self.traci.vehicle.getRoute(vehicle)
+        index = self.traci.vehicle.getRouteIndex(vehicle) + 1
+        return route[index] if index < len(route) else None
+
+    def _meets_closure(self, vehicle: str, ahead_only: bool = True) -> bool:
+        route = self.traci.vehicle.getRoute(vehicle)
+        index = max(0, self.traci.vehicle.getRouteIndex(vehicle)) + (1 if ahead_only else 0)
+        return not self.closed.isdisjoint(route[index:])
+
+    def loaded(self, vehicles) -> None:
+        """Vehicles loaded this step whose first edge is closed cannot enter: dropped. (The
+        others are rerouted once inserted; giving a vehicle the device before its insertion
+        crashes SUMO 1.28.)"""
+        if not self.closed:
+            return
+        traci = self.traci
+        for vehicle in vehicles:
+            if vehicle in self.robots:
+                continue
+            try:
+                if traci.vehicle.getRoute(vehicle)[0] in self.closed:
+                    traci.vehicle.remove(vehicle)
+                    self.traffic.dropped += 1
+            except traci.TraCIException:
+                pass  # loaded and already gone (taken off a closed edge)
+
+    def departed(self, vehicles) -> None:
+        if self.closed:
+            for vehicle in vehicles:
+                if vehicle not in self.robots:
+                    self.reroute(vehicle)
+
+    def reroute(self, vehicle: str) -> None:
+        """Send ``vehicle`` around the closures, or drop it if no route does."""
+        traci = self.traci
+        if not self._meets_closure(vehicle):
+            return
+        traci.vehicle.setParameter(vehicle, "has.rerouting.device", "true")
+        try:
+            traci.vehicle.rerouteTraveltime(vehicle, False)
+        except traci.TraCIException:
+            pass
+        if self._meets_closure(vehicle) and not self._to_destination_junction(vehicle):
+            traci.vehicle.remove(vehicle)
+            self.traffic.dropped += 1
+            return
+        self.traffic.rerouted += 1
+
+    def _to_destination_junction(self, vehicle: str) -> bool:
+        """Route to the fastest open edge into the destination junction (its last edge may be
+        closed or reachable only through a closure)."""
+        traci = self.traci
+        route = traci.vehicle.getRoute(vehicle)
+        here = route[max(0, traci.vehicle.getRouteIndex(vehicle))]
+        target = traci.edge.getToJunction(route[-1])
+        best = None
+        for edge in traci.junction.getIncomingEdges(target):
+            if edge in self.closed or edge.startswith(":"):
+                continue
+            found = traci.simulation.findRoute(here, edge, traci.vehicle.getTypeID(vehicle))
+            if found.edges and self.closed.isdisjoint(found.edges[1:]) and (
+                    best is None or found.travelTime < best.travelTime):
+                best = found
+        if best is None:
+            return False
+        try:
+            traci.vehicle.setRoute(vehicle, list(best.edges))
+        except traci.TraCIException:
+            return False
+        return True
+
+
 class _Episode:
     """The step loop of one episode (state lives here, the engine stays immutable)."""
 
     def __init__(self, engine: SumoEngine, scenario: Scenario, policy, seed: int,
-                 view: _NetView, traci) -> None:
+                 view: _NetView, traci, closed: set[str]) -> None:
         self.engine, self.scenario, self.policy, self.seed = engine, scenario, policy, seed
         self.view, self.traci = view, traci
         self.net = scenario.network
@@ -219,41 +401,80 @@ class _Episode:
         self.outcomes = [RobotOutcome(robot=i, path=[r.origin]) for i, r in enumerate(robots)]
         self.reveals: list[Reveal] = []
         self.vehicles = [robot_vehicle(r.id) for r in robots]
+        self.robot_of = {vehicle: i for i, vehicle in enumerate(self.vehicles)}
         self.last_edge = [-1] * len(robots)  # the last planned edge of each robot's route
         self.active = [True] * len(robots)
         self.departed = [False] * len(robots)
+        self.road = [""] * len(robots)
+        self.edges_driven = [0] * len(robots)
+        self.time_loss = [0.0] * len(robots)
         self.max_steps = engine.max_steps or 4 * self.net.num_nodes
         self.bound_s = [self.units.seconds(engine.time_bound_factor * r.budget) for r in robots]
-        z = np.random.default_rng([seed, _SPEED_STREAM]).standard_normal(len(robots))
-        self.speed_factor = 1.0 + engine.robot_speed_dev * np.clip(z, -2.0, 2.0)
+        self.lookahead = engine.lookahead(view)
+        self.traffic = Traffic()
+        self.closures = _Closures(traci, view, closed, self.traffic, set(self.vehicles))
         self.start = traci.simulation.getTime()
 
     def now(self) -> float:
         """Robot time: seconds since the robots started, in the scenario's time unit."""
         return float(self.units.from_seconds(self.traci.simulation.getTime() - self.start))
 
+    def speed_factor(self, i: int) -> float:
+        """Robot ``i``'s speed factor on its next edge (common random numbers per edge count)."""
+        z = np.random.default_rng([self.seed, _SPEED_STREAM, i, self.edges_driven[i]]
+                                  ).standard_normal()
+        return 1.0 + self.engine.robot_speed_dev * float(np.clip(z, -2.0, 2.0))
+
     def run(self) -> EpisodeResult:
         traci = self.traci
+        self.closures.start()
         self.arrive([i for i in range(len(self.vehicles)) if self.active[i]], origin=True)
         while any(self.active):
             traci.simulationStep()
+            self.traffic.teleports += sum(1 for v in traci.simulation.getStartingTeleportIDList()
+                                          if v not in self.robot_of)
+            for vehicle in traci.simulation.getStartingTeleportIDList():
+                if vehicle in self.robot_of and self.active[self.robot_of[vehicle]]:
+                    self.fail(self.robot_of[vehicle], TELEPORTED)
             for vehicle in traci.simulation.getArrivedIDList():
-                if vehicle in self.vehicles:
-                    self.finish(self.vehicles.index(vehicle))
-            for vehicle in traci.simulation.getDepartedIDList():
-                if vehicle in self.vehicles:
-                    self.departed[self.vehicles.index(vehicle)] = True
+                if vehicle in self.robot_of and self.active[self.robot_of[vehicle]]:
+                    self.finish(self.robot_of[vehicle])
+            departed = traci.simulation.getDepartedIDList()
+            for vehicle in departed:
+                if vehicle in self.robot_of:
+                    i = self.robot_of[vehicle]
+                    self.departed[i] = True
+                    self.traffic.robot_insertion_delay_s.append(
+                        traci.simulation.getTime() - STEP_LENGTH_S - self.start)
+            self.closures.departed(departed)
+            self.closures.loaded(traci.simulation.getLoadedIDList())
             elapsed = traci.simulation.getTime() - self.start
             for i in range(len(self.vehicles)):
                 if self.active[i] and elapsed > self.bound_s[i]:
                     self.fail(i, TIME_BOUND)
+            self.follow()
             reaching = self.reaching()
             while reaching:  # a robot on a short edge may reach its next node at once
                 self.arrive(reaching)
                 reaching = self.reaching()
-        return EpisodeResult(seed=self.seed, engine=self.engine.name, robots=self.outcomes,
-                             reveals=self.reveals,
-                             weights=tuple(r.weight for r in self.scenario.robots))
+        self.traffic.robot_time_loss_s = [round(t, 2) for t in self.time_loss]
+        return SumoEpisodeResult(seed=self.seed, engine=self.engine.name, robots=self.outcomes,
+                                 reveals=self.reveals,
+                                 weights=tuple(r.weight for r in self.scenario.robots),
+                                 traffic=self.traffic)
+
+    def follow(self) -> None:
+        """Each robot entering a new edge draws that edge's speed factor; time loss so far."""
+        traci = self.traci
+        for i, vehicle in enumerate(self.vehicles):
+            if not (self.active[i] and self.departed[i]):
+                continue
+            road = traci.vehicle.getRoadID(vehicle)
+            self.time_loss[i] = traci.vehicle.getTimeLoss(vehicle)
+            if road != self.road[i] and not road.startswith(":"):
+                self.road[i] = road
+                self.edges_driven[i] += 1
+                traci.vehicle.setSpeedFactor(vehicle, self.speed_factor(i))
 
     def reaching(self) -> list[int]:
         """Robots whose decision point at the end of their planned route has come (robot order)."""
@@ -268,10 +489,9 @@ class _Episode:
                 vehicle, self.view.ids[edge], float(self.view.length_m[edge]))
             # SUMO's "invalid" distance is a large negative number: deciding then beats
             # letting the robot run off the end of its route.
-            if distance <= self.engine.lookahead_m:
+            if distance <= self.lookahead[edge]:
                 found.append(i)
         return found
-
     def arrive(self, robots: list[int], origin: bool = False) -> None:
         """``robots`` reach their next node now: all reveal first, then decide in robot order."""
         now = self.now()
@@ -321,7 +541,8 @@ class _Episode:
             traci.route.add(route, [sumo_edge])
             traci.vehicle.add(vehicle, route, typeID="robot", depart="now", departLane="best",
                               departSpeed="max")
-            traci.vehicle.setSpeedFactor(vehicle, float(self.speed_factor[i]))
+            traci.vehicle.setSpeedFactor(vehicle, self.speed_factor(i))
+            self.road[i] = sumo_edge
         else:
             route = traci.vehicle.getRoute(vehicle)[traci.vehicle.getRouteIndex(vehicle):]
             traci.vehicle.setRoute(vehicle, [*route, sumo_edge])
@@ -332,8 +553,13 @@ class _Episode:
         outcome, robot = self.outcomes[i], self.scenario.robots[i]
         self.active[i] = False
         if self.last_edge[i] < 0 or int(self.net.head[self.last_edge[i]]) != robot.destination:
-            outcome.failure = VANISHED
+            # the vehicle reached the end of its route: its decision point went by unseen
+            outcome.failure = MISSED_TURN
             self.team.status[i] = FAILED
+            log.warning("robot %s passed its decision point before node %s within one step "
+                        "(lookahead %.0f m); raise --lookahead", robot.id,
+                        self.net.node_ids[self.net.head[self.last_edge[i]]],
+                        self.lookahead[self.last_edge[i]])
             return
         now = self.now()
         self.team.node[i], self.team.next_node[i], self.team.since[i] = robot.destination, -1, now

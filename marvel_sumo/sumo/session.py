@@ -8,6 +8,7 @@ every outcome, a policy's exception included.
 from __future__ import annotations
 
 import logging
+import os
 from pathlib import Path
 from typing import Iterable
 
@@ -57,12 +58,28 @@ def libsumo_module():
     return libsumo
 
 
-class Simulation:
-    """``with Simulation(command) as traci:`` runs libsumo and always closes it."""
+def traci_module():
+    try:
+        import traci
+    except ImportError:
+        raise SumoToolError("the 'traci' package is not installed (pip install traci)") from None
+    return traci
 
-    def __init__(self, command: list[str]) -> None:
+
+class Simulation:
+    """``with Simulation(command) as traci:`` runs libsumo and always closes it.
+
+    With ``gui=True`` the same calls go through TraCI to ``sumo-gui`` (a socket, about 100 times
+    slower per call; needs a display), for watching one episode.
+    """
+
+    def __init__(self, command: list[str], gui: bool = False) -> None:
         self.command = command
-        self.libsumo = libsumo_module()
+        if gui:
+            if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+                raise SumoToolError("--gui needs a display (DISPLAY is not set)")
+            self.command = [binary("sumo-gui"), *command[1:], "--start", "--quit-on-end"]
+        self.libsumo = traci_module() if gui else libsumo_module()
 
     def __enter__(self):
         if _open:
