@@ -54,7 +54,7 @@ from marvel_sumo.engine.result import (LATE, STEP_LIMIT, STRANDED, TIME_BOUND, E
 from marvel_sumo.engine.world import sample_open
 from marvel_sumo.errors import MarvelError, PolicyError
 from marvel_sumo.scenario.model import Scenario
-from marvel_sumo.sumo.bundle import Bundle
+from marvel_sumo.sumo.bundle import Bundle, shipped_bundle
 from marvel_sumo.sumo.convert import cached_bundle, fingerprint
 from marvel_sumo.sumo.plainxml import write_edge_data
 from marvel_sumo.sumo.session import (STEP_LENGTH_S, Simulation, close_edges, edge_is_open,
@@ -93,6 +93,9 @@ class Traffic:
     dropped: int = 0        # background vehicles no route takes around the closures
     robot_insertion_delay_s: list[float] = field(default_factory=list)
     robot_time_loss_s: list[float] = field(default_factory=list)
+    #: per robot, (edge index, seconds) of each edge it left: from leaving the edge before (or
+    #: departing) to leaving this one, the junction at its start included (the TNTP link model)
+    robot_edge_times: list[list[tuple[int, float]]] = field(default_factory=list)
 
 
 @dataclass(eq=False)
@@ -130,8 +133,8 @@ class SumoEngine:
     """Runs team episodes in SUMO through libsumo.
 
     Args:
-        bundle: a bundle folder (``marvel-sumo convert``); default: the scenario network's cached
-            bundle, converted on first use.
+        bundle: a bundle folder (``marvel-sumo convert``); default: the bundle shipped with the
+            network (``sumo/`` next to its files), else its cached bundle, converted on first use.
         demand_scale: the share of the trip table when the bundle is converted on demand.
         background: run the bundle's background traffic.
         robot_speed_dev: standard deviation of the robots' per-edge speed factors (0: 1.0).
@@ -183,8 +186,10 @@ class SumoEngine:
         key = (self.bundle or f"cache:{self.demand_scale}", digest)
         view = _VIEWS.get(key)
         if view is None:
+            shipped = None if self.bundle or self.demand_scale is not None else \
+                shipped_bundle(net)
             bundle = (Bundle.load(self.bundle) if self.bundle else
-                      cached_bundle(net, self.demand_scale))
+                      shipped or cached_bundle(net, self.demand_scale))
             ids = bundle.edge_ids(net)
             view = _NetView(bundle, ids, {sid: e for e, sid in enumerate(ids)})
             _VIEWS[key] = view
@@ -408,6 +413,8 @@ class _Episode:
         self.road = [""] * len(robots)
         self.edges_driven = [0] * len(robots)
         self.time_loss = [0.0] * len(robots)
+        self.edge_times: list[list[tuple[int, float]]] = [[] for _ in robots]
+        self.left_at = [0.0] * len(robots)  # SUMO time the robot left its previous edge
         self.max_steps = engine.max_steps or 4 * self.net.num_nodes
         self.bound_s = [self.units.seconds(engine.time_bound_factor * r.budget) for r in robots]
         self.lookahead = engine.lookahead(view)
@@ -444,6 +451,7 @@ class _Episode:
                 if vehicle in self.robot_of:
                     i = self.robot_of[vehicle]
                     self.departed[i] = True
+                    self.left_at[i] = traci.simulation.getTime() - STEP_LENGTH_S
                     self.traffic.robot_insertion_delay_s.append(
                         traci.simulation.getTime() - STEP_LENGTH_S - self.start)
             self.closures.departed(departed)
@@ -458,6 +466,7 @@ class _Episode:
                 self.arrive(reaching)
                 reaching = self.reaching()
         self.traffic.robot_time_loss_s = [round(t, 2) for t in self.time_loss]
+        self.traffic.robot_edge_times = self.edge_times
         return SumoEpisodeResult(seed=self.seed, engine=self.engine.name, robots=self.outcomes,
                                  reveals=self.reveals,
                                  weights=tuple(r.weight for r in self.scenario.robots),
@@ -471,10 +480,20 @@ class _Episode:
                 continue
             road = traci.vehicle.getRoadID(vehicle)
             self.time_loss[i] = traci.vehicle.getTimeLoss(vehicle)
-            if road != self.road[i] and not road.startswith(":"):
+            if road != self.road[i]:
+                self.left(i)
                 self.road[i] = road
-                self.edges_driven[i] += 1
-                traci.vehicle.setSpeedFactor(vehicle, self.speed_factor(i))
+                if not road.startswith(":"):
+                    self.edges_driven[i] += 1
+                    traci.vehicle.setSpeedFactor(vehicle, self.speed_factor(i))
+
+    def left(self, i: int) -> None:
+        """Robot ``i`` leaves its road now: a normal edge's traversal is over."""
+        edge = self.view.index.get(self.road[i])
+        if edge is not None:
+            now = self.traci.simulation.getTime() - STEP_LENGTH_S
+            self.edge_times[i].append((edge, now - self.left_at[i]))
+            self.left_at[i] = now
 
     def reaching(self) -> list[int]:
         """Robots whose decision point at the end of their planned route has come (robot order)."""
@@ -552,6 +571,7 @@ class _Episode:
         """Robot ``i``'s vehicle left SUMO: arrived at its destination, or vanished."""
         outcome, robot = self.outcomes[i], self.scenario.robots[i]
         self.active[i] = False
+        self.left(i)
         if self.last_edge[i] < 0 or int(self.net.head[self.last_edge[i]]) != robot.destination:
             # the vehicle reached the end of its route: its decision point went by unseen
             outcome.failure = MISSED_TURN
@@ -577,3 +597,36 @@ class _Episode:
                 self.traci.vehicle.remove(self.vehicles[i])
             except self.traci.TraCIException:
                 pass  # not inserted yet and already discarded: nothing to remove
+
+
+def traffic_summary(traffic: list[Traffic]) -> dict:
+    """The JSON ``traffic`` block of ``simulate``: totals and means over episodes."""
+    delays = [d for t in traffic for d in t.robot_insertion_delay_s]
+    losses = [x for t in traffic for x in t.robot_time_loss_s]
+    return {"episodes": len(traffic),
+            "teleports": sum(t.teleports for t in traffic),
+            "dropped_unroutable": sum(t.dropped for t in traffic),
+            "cleared_from_closed_edges": sum(t.cleared for t in traffic),
+            "rerouted_around_closures": sum(t.rerouted for t in traffic),
+            "robot_insertion_delay_s": {"mean": float(np.mean(delays)) if delays else 0.0,
+                                        "max": float(np.max(delays)) if delays else 0.0},
+            "robot_time_loss_s": {"mean": float(np.mean(losses)) if losses else 0.0,
+                                  "max": float(np.max(losses)) if losses else 0.0}}
+
+
+@dataclass
+class TrafficRecorder:
+    """Wraps an engine for :func:`~marvel_sumo.evaluate.evaluate`, keeping each episode's
+    :class:`Traffic` (in seed order) for the report."""
+
+    engine: SumoEngine
+    traffic: list[Traffic] = field(default_factory=list)
+
+    @property
+    def name(self) -> str:
+        return self.engine.name
+
+    def episodes(self, scenario: Scenario, spec, seeds: Iterable[int]) -> Iterator[EpisodeResult]:
+        for result in self.engine.episodes(scenario, spec, seeds):
+            self.traffic.append(result.traffic)
+            yield result

@@ -8,6 +8,7 @@ given a nominal length.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -48,6 +49,14 @@ class Bundle:
     @property
     def name(self) -> str:
         return self.document["network"]
+
+    @cached_property
+    def identity(self) -> str:
+        """A digest of what makes this bundle's traffic: its network, options, demand and every
+        link as built (calibrations and warm states name the bundle they were made in)."""
+        keys = ("format", "network", "options", "demand", "edges", "free_flow_match")
+        text = json.dumps({k: self.document.get(k) for k in keys}, sort_keys=True)
+        return hashlib.sha256(text.encode()).hexdigest()[:16]
 
     @cached_property
     def units(self) -> Units:
@@ -95,3 +104,16 @@ def read_net_connections(net_file: Path) -> set[tuple[str, str]]:
                 turns.add((element.get("from"), element.get("to")))
             element.clear()
     return turns
+
+
+#: A network folder may carry its own bundle in this subfolder (the illustrative one does).
+SHIPPED_FOLDER = "sumo"
+
+
+def shipped_bundle(network: RoadNetwork) -> Bundle | None:
+    """The bundle shipped next to ``network``'s files, if there is one."""
+    net_file = network.sources.get("net")
+    if not net_file:
+        return None
+    folder = Path(net_file).parent / SHIPPED_FOLDER
+    return Bundle.load(folder) if (folder / MAP_FILE).exists() else None

@@ -1,104 +1,127 @@
-"""Calibration: each link's travel-time mean and standard deviation measured in SUMO.
+"""Calibration: each link's travel-time mean and standard deviation, as the robots meet it.
 
-The bundle's background traffic runs (no robots, no closures) for ``seeds`` SUMO seeds; every
-vehicle's route is written with its edge exit times, and a traversal of edge ``e_k`` lasts
-``exit_k − exit_{k−1}`` (the junction before it included, as in the TNTP link model); a route's
-first edge counts from the vehicle's actual departure at its start (no junction before it). Links
-with fewer than ``min_samples`` traversals get the free-flow time of their SUMO edge times the
-median slowdown (measured mean / free-flow time) of the well-observed links as mean, and the
-median coefficient of variation of those links times that as standard deviation.
+Probe robots drive in the SUMO engine itself: the robot vehicle type, its per-edge speed
+factors, the bundle's warm background traffic and the scenario's closures sampled per episode
+(closed edges reroute the traffic around them, as in every episode). Each probe follows a
+coverage-seeking walk (at every node the open turn onto the least-measured edge, ties broken by
+the episode seed) until its time bound, so every link gets driven. An edge's traversal runs from
+leaving the edge before it (or departing) to leaving it: the junction at its start included, as
+in the TNTP link model.
+
+Links with fewer than ``min_samples`` traversals are *assumed*: mean = the median slowdown of the
+measured links (measured mean / uncongested time) times the link's uncongested SUMO time, std =
+the measured links' median coefficient of variation times that mean. The file lists which links
+were measured and which assumed.
 
 The output, in the network's time unit, is the calibration file a scenario names with
 ``[cost] mean = "calibrated"`` and ``calibration = "FILE"``:
-``{"edges": {"u-v": {"mean": m, "std": s, "samples": n, "assumed": bool}}, ...}``.
+``{"bundle_id": ..., "edges": {"u-v": {"mean": m, "std": s, "samples": n, "assumed": bool}}}``;
+``bundle_id`` ties it to the bundle it was measured in (:mod:`~marvel_sumo.sumo.consistency`).
 """
 
 from __future__ import annotations
 
 import json
 import logging
-import tempfile
-import xml.etree.ElementTree as ET
-from concurrent.futures import ThreadPoolExecutor
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
 
+from marvel_sumo.scenario.model import Scenario
 from marvel_sumo.sumo.bundle import Bundle
-from marvel_sumo.sumo.session import sumo_command
-from marvel_sumo.sumo.tools import run_tool
 
 log = logging.getLogger(__name__)
 
 MIN_SAMPLES = 5
 #: The cv assumed for thinly observed links when no link has enough samples either.
 FALLBACK_CV = 0.1
+#: Probes drive until this many times their budget (the engine's time bound).
+PROBE_TIME_FACTOR = 3.0
 
 
-def traversal_times(vehroutes: Path) -> dict[str, list[float]]:
-    """SUMO edge id -> traversal seconds, from a ``--vehroute-output.exit-times`` file."""
-    times: dict[str, list[float]] = {}
-    for _, element in ET.iterparse(vehroutes):
-        if element.tag != "vehicle":
-            continue
-        route = element.find("route")
-        if route is not None and route.get("exitTimes"):
-            edges = route.get("edges").split()
-            exits = [float(element.get("depart"))]
-            exits += [float(t) for t in route.get("exitTimes").split()]
-            for edge, begin, end in zip(edges, exits, exits[1:]):
-                times.setdefault(edge, []).append(end - begin)
-        element.clear()
-    return times
+@dataclass
+class CoverageWalk:
+    """A probe policy: at each node, the open turn onto the least-measured edge."""
+
+    counts: np.ndarray
+    name: str = "coverage_walk"
+    rng: np.random.Generator = field(default_factory=np.random.default_rng)
+
+    def reset(self, scenario: Scenario, seed: int) -> None:
+        self.rng = np.random.default_rng([seed, 31])
+
+    def decide(self, obs) -> int:
+        choices = np.asarray(obs.choices)
+        fewest = choices[self.counts[choices] == self.counts[choices].min()]
+        edge = int(self.rng.choice(fewest))
+        self.counts[edge] += 1  # claimed now, so robots of one episode spread out
+        return edge
 
 
-def _run_seed(bundle: Bundle, seed: int, end_s: float, folder: Path) -> dict[str, list[float]]:
-    output = folder / f"vehroutes.{seed}.xml"
-    command = sumo_command(bundle, seed, extra=["--end", f"{end_s:g}", "--vehroute-output",
-                                                str(output), "--vehroute-output.exit-times"])
-    run_tool("sumo", command[1:], folder)
-    return traversal_times(output)
+def measure(bundle: Bundle, scenario: Scenario, episodes: int, seed: int = 0
+            ) -> dict[int, list[float]]:
+    """Edge index -> traversal seconds of the probe robots over ``episodes`` episodes."""
+    from tqdm import tqdm
+
+    from marvel_sumo.engine.sumo import SumoEngine
+    engine = SumoEngine(bundle=str(bundle.directory), time_bound_factor=PROBE_TIME_FACTOR,
+                        max_steps=10 * scenario.network.num_nodes)
+    engine.prepare(scenario)
+    probe = CoverageWalk(np.zeros(scenario.network.num_edges, dtype=int))
+    samples: dict[int, list[float]] = {}
+    for k in tqdm(range(episodes), desc=f"calibrating {bundle.name}", unit="ep", leave=False):
+        result = engine.run_episode(scenario, probe, seed + k)
+        for times in result.traffic.robot_edge_times:
+            for edge, seconds in times:
+                samples.setdefault(edge, []).append(seconds)
+    return samples
 
 
-def calibrate(bundle: Bundle, seeds: int = 3, end_s: float | None = None,
-              min_samples: int = MIN_SAMPLES, workers: int = 1) -> dict:
-    """Measure every link of ``bundle``; returns the calibration document (network time unit)."""
-    end_s = end_s or bundle.document["demand"].get("period_s", 3600.0)
-    samples: dict[str, list[float]] = {}
-    with tempfile.TemporaryDirectory(prefix="marvel-calibrate-") as tmp:
-        with ThreadPoolExecutor(max(1, workers)) as pool:
-            runs = pool.map(lambda s: _run_seed(bundle, s, end_s, Path(tmp)), range(seeds))
-            for run in runs:
-                for edge, values in run.items():
-                    samples.setdefault(edge, []).extend(values)
+def calibrate(bundle: Bundle, scenario: Scenario, episodes: int = 20, seed: int = 0,
+              min_samples: int = MIN_SAMPLES) -> dict:
+    """Measure every link of ``bundle`` with probe robots on ``scenario``'s team and closures;
+    returns the calibration document (network time unit)."""
+    network = scenario.network
+    ids = bundle.edge_ids(network)
+    samples = measure(bundle, scenario, episodes, seed)
     units = bundle.units
-    observed = {label: np.asarray(samples.get(link["sumo"], ()), dtype=float)
-                for label, link in bundle.links.items()}
-    free_flow = {label: link["length_m"] / link["speed_ms"] for label, link in bundle.links.items()}
-    good = {label: v for label, v in observed.items() if len(v) >= min_samples}
-    cv = float(np.median([v.std(ddof=1) / v.mean() for v in good.values() if v.mean() > 0])) \
-        if good else FALLBACK_CV
-    # Links no vehicle drove get the typical slowdown of the driven ones (junctions, traffic),
-    # not the bare free-flow time, which would make them look faster than any measured link.
-    slowdown = float(np.median([v.mean() / free_flow[label] for label, v in good.items()
-                                if free_flow[label] > 0])) if good else 1.0
-    edges, thin = {}, 0
-    for label, values in observed.items():
+    observed = [np.asarray(samples.get(e, ()), dtype=float) for e in range(network.num_edges)]
+    uncongested = np.array([bundle.links[sid].get("uncongested_s",
+                                                   bundle.links[sid]["length_m"] /
+                                                   bundle.links[sid]["speed_ms"])
+                            for sid in ids])
+    good = [e for e in range(network.num_edges) if len(observed[e]) >= min_samples]
+    cv = float(np.median([observed[e].std(ddof=1) / observed[e].mean() for e in good
+                          if observed[e].mean() > 0])) if good else FALLBACK_CV
+    # Links no probe drove get the typical slowdown of the driven ones (junctions, traffic),
+    # not the bare uncongested time, which would make them look faster than any measured link.
+    slowdown = float(np.median([observed[e].mean() / uncongested[e] for e in good
+                                if uncongested[e] > 0])) if good else 1.0
+    edges, assumed = {}, []
+    for e in range(network.num_edges):
+        label = network.edge_label(e)
+        values = observed[e]
         if len(values) >= min_samples:
-            mean, std, assumed = values.mean(), values.std(ddof=1), False
+            mean, std = values.mean(), values.std(ddof=1)
         else:
-            mean, assumed = slowdown * free_flow[label], True
-            std, thin = cv * mean, thin + 1
+            mean = slowdown * uncongested[e]
+            std = cv * mean
+            assumed.append(label)
         edges[label] = {"mean": float(units.from_seconds(mean)),
                         "std": float(units.from_seconds(std)), "samples": int(len(values)),
-                        "assumed": assumed}
+                        "assumed": len(values) < min_samples}
     assumption = (f"links with fewer than {min_samples} traversals: mean = {slowdown:.3f} x the "
-                  "SUMO edge's free-flow time (median slowdown of the measured links), "
+                  "link's uncongested SUMO time (median slowdown of the measured links), "
                   f"std = {cv:.3f} x mean (median cv of the measured links)")
-    log.info("calibrated %d links, %d with too few observations", len(edges), thin)
-    return {"bundle": str(bundle.directory), "network": bundle.name,
-            "time_unit_s": units.time_unit_s, "seeds": seeds, "end_s": end_s,
-            "min_samples": min_samples, "too_few": thin, "assumption": assumption,
+    log.info("calibrated %d links, %d assumed", len(edges), len(assumed))
+    return {"bundle": str(bundle.directory), "bundle_id": bundle.identity,
+            "network": bundle.name, "scenario": scenario.name,
+            "time_unit_s": units.time_unit_s, "episodes": episodes, "seed": seed,
+            "probe": "robot vehicle type, per-edge speed factors, warm background, the "
+                     "scenario's closures sampled per episode, coverage-seeking walks",
+            "min_samples": min_samples, "too_few": len(assumed), "assumption": assumption,
+            "measured": [network.edge_label(e) for e in good], "assumed": assumed,
             "edges": edges}
 
 

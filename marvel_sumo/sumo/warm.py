@@ -3,7 +3,7 @@
 SUMO writes its whole state (every vehicle, its route, position and speed; the signal phases)
 with ``simulation.saveState`` and starts from it with ``--load-state``. The state at
 ``warmup_s`` seconds (no closures, no robots, SUMO seed :data:`WARM_SEED`) is kept in the
-bundle's ``warm/`` folder, so an episode starts in about 0.2 s instead of simulating the warm-up.
+user cache, keyed by the bundle's identity, so an episode starts in about 0.2 s instead of simulating the warm-up.
 Episodes still differ: each runs with its own SUMO seed (driver imperfection of every vehicle,
 the state's and the later ones) and shifts every later departure by a random offset of up to
 :data:`DEPART_JITTER_S` seconds (``--random-depart-offset``, drawn from that seed).
@@ -25,7 +25,10 @@ DEPART_JITTER_S = 60.0
 
 
 def state_file(bundle: Bundle, warmup_s: float) -> Path:
-    return bundle.directory / "warm" / f"state-{warmup_s:g}s.xml.gz"
+    """Where the warm state lives: the user cache, keyed by the bundle's identity (a shipped
+    bundle's folder stays untouched)."""
+    from marvel_sumo.sumo.convert import cache_dir
+    return cache_dir().parent / "warm" / f"{bundle.name}-{bundle.identity}-{warmup_s:g}s.xml.gz"
 
 
 def warm_state(bundle: Bundle, warmup_s: float) -> Path:
@@ -33,7 +36,7 @@ def warm_state(bundle: Bundle, warmup_s: float) -> Path:
     path = state_file(bundle, warmup_s)
     if path.exists():
         return path
-    path.parent.mkdir(exist_ok=True)
+    path.parent.mkdir(parents=True, exist_ok=True)
     tmp = path.with_name(f".{os.getpid()}.{path.name}")
     log.info("warming %s's background traffic for %g s", bundle.name, warmup_s)
     with Simulation(sumo_command(bundle, WARM_SEED)) as traci:
