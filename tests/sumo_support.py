@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import functools
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -27,3 +28,55 @@ def random_mission(network_name: str, robots: int = 3, fraction: float = 0.3, se
     return team_scenario(open_network(network_name), robots, 1.2, seed,
                          cost=CostModel(mean="free_flow"), fraction=fraction,
                          rng=np.random.default_rng(seed), name=f"{network_name}_test")
+
+
+def user_equilibrium(network, iterations: int = 60) -> tuple[np.ndarray, np.ndarray]:
+    """Link volumes and BPR costs of the trip table's user equilibrium (Frank-Wolfe), for
+    giving a small test network the ``_flow.tntp`` the real networks ship."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+    links = network.links
+    t0, cap = network.free_flow_time.astype(float), network.capacity.astype(float)
+
+    def cost(x):
+        return t0 * (1 + links.b * (x / cap) ** links.power)
+
+    def all_or_nothing(c):
+        n = network.num_nodes
+        graph = csr_matrix((c + 1e-9, (network.tail, network.head)), shape=(n, n))
+        volume = np.zeros(network.num_edges)
+        trips = network.trips
+        for o in np.unique(trips.origin):
+            _, pred = dijkstra(graph, indices=network.index(int(o)), return_predecessors=True)
+            for d, f in zip(trips.destination[trips.origin == o], trips.flow[trips.origin == o]):
+                v = network.index(int(d))
+                while v != network.index(int(o)):
+                    u = pred[v]
+                    volume[network.edge(int(u), int(v))] += f
+                    v = u
+        return volume
+
+    x = all_or_nothing(t0)
+    for k in range(1, iterations):
+        y = all_or_nothing(cost(x))
+        x = x + (y - x) / (k + 1)  # method of successive averages
+    return x, cost(x)
+
+
+def network_with_equilibrium(name: str, folder: Path, demand_factor: float = 2.0) -> Path:
+    """A copy of shipped network ``name`` in ``folder`` with its trip table times
+    ``demand_factor`` and the matching equilibrium written as ``<name>_flow.tntp``."""
+    import shutil
+    from marvel_sumo.network import tntp
+    source = open_network(name)
+    target = folder / name
+    target.mkdir(parents=True, exist_ok=True)
+    for kind in ("net", "node"):
+        shutil.copy(source.sources[kind], target)
+    tntp.write_trips(target / f"{name}_trips.tntp",
+                     replace(source.trips, flow=demand_factor * source.trips.flow))
+    network = open_network(target)
+    volume, cost = user_equilibrium(network)
+    tntp.write_flow(target / f"{name}_flow.tntp", tntp.FlowTable(
+        init=network.links.init, term=network.links.term, volume=volume, cost=cost))
+    return target

@@ -6,7 +6,7 @@ from __future__ import annotations
 import json
 import subprocess
 import sys
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 import pytest
@@ -17,7 +17,9 @@ from marvel_sumo.engine.world import sample_open
 from marvel_sumo.evaluate import episode_seeds, evaluate
 from marvel_sumo.policies import PolicySpec
 from marvel_sumo.policies.let import LET
+from marvel_sumo.network import open_network
 from marvel_sumo.sumo import session
+from marvel_sumo.sumo.bundle import shipped_bundle
 from marvel_sumo.sumo.session import Simulation, close_edges, sumo_command
 
 from sumo_support import bundle_for, random_mission
@@ -28,6 +30,13 @@ pytestmark = pytest.mark.sumo
 @pytest.fixture(scope="module")
 def illustrative(tmp_path_factory):
     return bundle_for("illustrative", tmp_path_factory.getbasetemp())
+
+
+@pytest.fixture(scope="module")
+def shipped_illustrative():
+    bundle = shipped_bundle(open_network("illustrative"))
+    assert bundle is not None, "the illustrative network ships its SUMO bundle"
+    return bundle
 
 
 @dataclass
@@ -112,18 +121,26 @@ def test_same_seed_same_result(b_first, illustrative):
     assert len(times) > 1, "background traffic and speed deviation should vary the outcomes"
 
 
-def test_graph_and_sumo_make_the_same_decisions(b_first, illustrative):
-    engine = SumoEngine(bundle=str(illustrative.directory), background=False,
+@pytest.mark.parametrize("name", ["let", "reliable", "hop"])
+def test_graph_and_sumo_make_the_same_decisions(b_first, shipped_illustrative, name):
+    """Without traffic and speed noise, SUMO's robots on the free-flow-matched bundle drive the
+    graph model's mean times, so even time-dependent policies decide alike (budgets loosened
+    10 % so no decision sits on a tie)."""
+    scenario = replace(b_first, cost=replace(b_first.cost, cv=0.0), robots=tuple(
+        replace(r, budget=1.1 * r.budget) for r in b_first.robots))
+    engine = SumoEngine(bundle=str(shipped_illustrative.directory), background=False,
                         robot_speed_dev=0.0)
-    graph, policy = GraphEngine(), PolicySpec("let").build()
+    graph, policy = GraphEngine(), PolicySpec(name).build()
     closed_seen = set()
-    for seed in range(8):
-        in_sumo = engine.run_episode(b_first, policy, seed)
-        on_graph = graph.run_episode(b_first, policy, seed)
+    for seed in range(6):
+        in_sumo = engine.run_episode(scenario, policy, seed)
+        on_graph = graph.run_episode(scenario, policy, seed)
         assert [o.path for o in in_sumo.robots] == [o.path for o in on_graph.robots]
         assert [(r.edge, r.open, r.robot) for r in in_sumo.reveals] == \
             [(r.edge, r.open, r.robot) for r in on_graph.reveals]
-        closed_seen.add(bool(sample_open(b_first, seed).all()))
+        for a, b in zip(in_sumo.robots, on_graph.robots):
+            assert a.arrival_time == pytest.approx(b.arrival_time, rel=0.02)
+        closed_seen.add(bool(sample_open(scenario, seed).all()))
     assert closed_seen == {True, False}, "the seeds should cover an open and a closed 13->4"
 
 

@@ -185,7 +185,8 @@ def _calibrate(args) -> int:
     if args.scenario:
         scenario = load_scenario(args.scenario)
     else:
-        network = open_network(bundle.document["sources"]["net"])
+        source = bundle.document["sources"].get("net")
+        network = open_network(source if source and Path(source).exists() else bundle.name)
         scenario = team_scenario(network, 3, 1.2, args.seed, cost=CostModel(mean="free_flow"),
                                  rng=np.random.default_rng(args.seed),
                                  name=f"{network.name}_calibration")

@@ -511,11 +511,27 @@ class _Episode:
             if distance <= self.lookahead[edge]:
                 found.append(i)
         return found
-    def arrive(self, robots: list[int], origin: bool = False) -> None:
-        """``robots`` reach their next node now: all reveal first, then decide in robot order."""
+    def at_node(self, i: int, origin: bool) -> float:
+        """Robot ``i``'s time at the node it decides for: now plus the drive from its decision
+        point to the junction at its current speed (the graph model's arrival time)."""
         now = self.now()
+        if origin:
+            return now
+        vehicle, edge = self.vehicles[i], self.last_edge[i]
+        distance = self.traci.vehicle.getDrivingDistance(vehicle, self.view.ids[edge],
+                                                         float(self.view.length_m[edge]))
+        speed = max(self.traci.vehicle.getSpeed(vehicle), 1.0)
+        return now + float(self.units.from_seconds(max(distance, 0.0) / speed))
+
+    def arrive(self, robots: list[int], origin: bool = False) -> None:
+        """``robots`` reach their next node now: all reveal first, then decide in robot order.
+
+        Their clock reads the projected arrival at the node (:meth:`at_node`), so time-dependent
+        policies see the times the graph model would give them."""
         net, team = self.net, self.team
+        times = {i: self.at_node(i, origin) for i in robots}
         for i in robots:
+            now = times[i]
             node = self.scenario.robots[i].origin if origin else int(net.head[self.last_edge[i]])
             team.node[i], team.next_node[i], team.since[i] = node, -1, now
             team.status[i] = DECIDING
@@ -525,7 +541,7 @@ class _Episode:
             for e in self.knowledge.reveal(out, observed):
                 self.reveals.append(Reveal(edge=e, time=now, open=bool(observed[e]), robot=i))
         for i in robots:
-            self.decide(i, now, origin)
+            self.decide(i, times[i], origin)
 
     def decide(self, i: int, now: float, origin: bool) -> None:
         node = int(self.team.node[i])

@@ -106,6 +106,9 @@ def assign_to_flows(network: RoadNetwork, ids: list[str], cost_s: np.ndarray, fo
         ends[ids[e]] = (str(network.node_ids[network.tail[e]]),
                         str(network.node_ids[network.head[e]]))
     vehicles = _tag_zones(folder / ROUTES_FILE, ends, "background")
+    for name in candidates:  # large, and the sampled routes are what the bundle runs
+        (work / name).unlink()
+        (work / name.replace(".rou.xml", ".rou.alt.xml")).unlink(missing_ok=True)
     summary = [line for line in said.splitlines() if "GEH<5" in line]
     log.info("routeSampler: %s", summary[-1] if summary else said.splitlines()[-1:])
     return {"method": "routeSampler to _flow.tntp volumes x scale, OD counts x scale; "

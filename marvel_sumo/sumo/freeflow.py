@@ -14,6 +14,7 @@ reported per link (``uncongested_s`` in ``bundle.json``) and summarised.
 from __future__ import annotations
 
 import logging
+import shutil
 import xml.etree.ElementTree as ET
 from pathlib import Path
 
@@ -102,6 +103,7 @@ def match_free_flow(network: RoadNetwork, folder: Path, ids: list[str], table: d
         table["speed_ms"] = np.minimum(speed, ceiling)
         write_edges(network, folder, ids, table)
         netconvert(folder, signals)
+    shutil.rmtree(folder / "freeflow")
     capped = int(np.sum(table["speed_ms"] >= ceiling - 1e-9))
     probed = ~connector & ~np.isnan(error)
     summary = {"iterations": iteration, "probe": "robot vehicle type, every turn pair up to "
