@@ -55,8 +55,13 @@ class Bundle:
         """A digest of what makes this bundle's traffic: its network, options, demand and every
         link as built (calibrations and warm states name the bundle they were made in)."""
         keys = ("format", "network", "options", "demand", "edges", "free_flow_match")
-        text = json.dumps({k: self.document.get(k) for k in keys}, sort_keys=True)
-        return hashlib.sha256(text.encode()).hexdigest()[:16]
+        digest = hashlib.sha256(json.dumps({k: self.document.get(k) for k in keys},
+                                           sort_keys=True).encode())
+        for kind in ("net", "vtypes", "routes", "trips"):  # what SUMO actually loads
+            path = self.file(kind)
+            if path is not None and path.exists():
+                digest.update(path.read_bytes())
+        return digest.hexdigest()[:16]
 
     @cached_property
     def units(self) -> Units:

@@ -59,7 +59,11 @@ TELEPORT_S = 300.0
 ASSIGNMENTS = ("auto", "flow", "none")
 
 VEHICLE_TYPES = {
-    "background": {"vClass": "passenger", "speedDev": "0.1", "color": "yellow"},
+    # Background vehicles drive as the TNTP free-flow time assumes: at the limit, without
+    # Krauss' dawdling (sigma 0.5 costs ~7 % at low volume) and with little spread in desired
+    # speed (on a single lane with no overtaking every slower leader heads a platoon: a
+    # speedDev of 0.1 costs another ~7 %; 0.05 costs ~2.5 %).
+    "background": {"vClass": "passenger", "speedDev": "0.05", "sigma": "0", "color": "yellow"},
     # Robots drive without driver imperfection; the engine sets each robot's speed factor.
     "robot": {"vClass": "passenger", "speedDev": "0", "sigma": "0", "color": "red"},
 }
