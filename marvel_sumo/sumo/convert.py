@@ -1,24 +1,30 @@
 """TNTP network -> self-contained SUMO bundle (``marvel-sumo convert``), written atomically.
 
-What is written (all in one folder):
+Demand and supply are at one scale s (:class:`ConvertOptions`): s x the trip table is simulated
+and every link gets ``max(1, round(capacity x s / lane_capacity))`` lanes, so volume/capacity in
+SUMO is the network's wherever a link carries a lane or more at that scale. What is written:
 
 - ``plain/net.nod.xml``, ``plain/net.edg.xml``, ``plain/zones.con.xml``: plain XML for netconvert.
   Every link keeps its TNTP length in metres (an explicit ``length`` overrides the geometry);
-  ``speed = length / free-flow time``; lanes = capacity / 1800 veh/h, rounded, between 1 and
-  :data:`MAX_LANES`. Zone connectors with zero length and time (Berlin) get a nominal
-  :data:`CONNECTOR_LENGTH_M` at :data:`~marvel_sumo.sumo.units.ASSUMED_SPEED_MS`. Every turn
-  *through* a zone node (TNTP id below the first thru node) is deleted, so a zone is a pure
-  source and sink.
+  ``speed = length / free-flow time`` (or matched so SUMO's uncongested times are the free-flow
+  times, :mod:`~marvel_sumo.sumo.freeflow`). Zone connectors with zero length and time (Berlin)
+  get a nominal :data:`CONNECTOR_LENGTH_M` at :data:`~marvel_sumo.sumo.units.ASSUMED_SPEED_MS`.
+  Every turn *through* a zone node (TNTP id below the first thru node) is deleted, so a zone is a
+  pure source and sink.
 - ``net.net.xml``: netconvert's output, with turnarounds everywhere (the graph model allows
-  u-turns; by default netconvert leaves them out at geometry-like nodes). Turns of the graph that
-  netconvert still did not build are listed in ``bundle.json`` (``missing_turns``); a robot is
-  only offered the turns SUMO has.
+  u-turns) and traffic lights where netconvert's ``--tls.guess`` finds a junction needs them.
+  Turns of the graph that netconvert did not build are listed in ``bundle.json``
+  (``missing_turns``); a robot is only offered the turns SUMO has.
 - ``taz.xml``, ``demand.od.xml``, ``background.trips.xml``: the trip table as junction TAZs and
-  ``tazRelation`` counts, turned by od2trips into *unrouted* trips (``fromJunction`` /
-  ``toJunction``), so SUMO routes each vehicle at insertion, around closed edges.
+  ``tazRelation`` counts, turned by od2trips into trips between junctions (``fromJunction`` /
+  ``toJunction``); ``background.rou.xml``: those trips assigned to the network's equilibrium by
+  routeSampler where it has a ``_flow.tntp`` (:mod:`~marvel_sumo.sumo.assign`).
 - ``vtypes.add.xml``: the ``background`` and ``robot`` vehicle types.
-- ``bundle.sumocfg``: ``sumo -c bundle.sumocfg`` runs the background traffic.
-- ``bundle.json``: the map between TNTP links and SUMO edges and the units used (last written).
+- ``bundle.sumocfg``: ``sumo -c bundle.sumocfg`` runs the background traffic (finite
+  time-to-teleport; the engine counts teleports).
+- ``validation.csv`` with ``--validate`` (:mod:`~marvel_sumo.sumo.validate`).
+- ``bundle.json``: the options, the map between TNTP links and SUMO edges, the units used and
+  the validation summary (last written).
 
 The bundle is built in a temporary sibling folder and renamed into place, so a failed
 conversion leaves nothing half-written.

@@ -3,7 +3,8 @@
 SUMO writes its whole state (every vehicle, its route, position and speed; the signal phases)
 with ``simulation.saveState`` and starts from it with ``--load-state``. The state at
 ``warmup_s`` seconds (no closures, no robots, SUMO seed :data:`WARM_SEED`) is kept in the
-user cache, keyed by the bundle's identity, so an episode starts in about 0.2 s instead of simulating the warm-up.
+user cache, keyed by the bundle's identity, so an episode starts in about 0.2 s instead of
+simulating the warm-up.
 Episodes still differ: each runs with its own SUMO seed (driver imperfection of every vehicle,
 the state's and the later ones) and shifts every later departure by a random offset of up to
 :data:`DEPART_JITTER_S` seconds (``--random-depart-offset``, drawn from that seed).
