@@ -30,8 +30,10 @@ ITERATIONS = 4
 TOLERANCE = 0.005
 MAX_SPEED_FACTOR = 2.0
 #: Turn pairs probed per edge (all of them on small junctions).
-MAX_PAIRS = 9
+MAX_PAIRS = 4
 DEPART_GAP_S = 4.0
+#: Seconds a probe may stand still before SUMO teleports it (it is then not counted).
+STUCK_S = 60.0
 
 
 def _probes(network: RoadNetwork, net_file: Path, ids: list[str], connector: np.ndarray
@@ -70,13 +72,18 @@ def measure_uncongested(network: RoadNetwork, folder: Path, ids: list[str],
                                 departSpeed="max")
         ET.SubElement(vehicle, "route", edges=" ".join(route))
     ET.ElementTree(root).write(work / "probes.rou.xml", encoding="UTF-8", xml_declaration=True)
+    # a probe stuck at a junction (waiting on another probe) is teleported, and not counted
     run_tool("sumo", ["--net-file", "../net.net.xml", "--additional-files", "../vtypes.add.xml",
                       "--route-files", "probes.rou.xml", "--vehroute-output", "probes.out.xml",
-                      "--vehroute-output.exit-times", "--time-to-teleport", "-1", "--seed", "0",
+                      "--vehroute-output.exit-times", "--time-to-teleport", f"{STUCK_S:g}",
+                      "--tripinfo-output", "probes.trips.xml", "--seed", "0",
                       "--no-step-log", "--no-warnings", "--duration-log.disable"], work)
+    teleported = {element.get("id") for _, element in ET.iterparse(work / "probes.trips.xml")
+                  if element.tag == "tripinfo" and element.get("vaporized") or
+                  element.tag == "tripinfo" and float(element.get("waitingTime", 0)) >= STUCK_S}
     seconds: dict[int, list[float]] = {}
     for _, element in ET.iterparse(work / "probes.out.xml"):
-        if element.tag == "vehicle":
+        if element.tag == "vehicle" and element.get("id") not in teleported:
             e, _, at = probes[int(element.get("id")[len("probe"):])]
             exits = [float(element.get("depart"))]
             exits += [float(t) for t in element.find("route").get("exitTimes").split()]
