@@ -31,7 +31,7 @@ TOLERANCE = 0.005
 MAX_SPEED_FACTOR = 2.0
 #: Turn pairs probed per edge (all of them on small junctions).
 MAX_PAIRS = 4
-DEPART_GAP_S = 4.0
+DEPART_GAP_S = 12.0  # about 300 probes an hour: they must not queue behind each other
 #: Seconds a probe may stand still before SUMO teleports it (it is then not counted).
 STUCK_S = 60.0
 

@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 
-<!-- generated on 2026-12-15T10:50:54.669618+00:00 by Eclipse SUMO od2trips 1.28.0
+<!-- generated on 2026-12-15T11:22:18.606508+00:00 by Eclipse SUMO od2trips 1.28.0
 <od2tripsConfiguration xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/od2tripsConfiguration.xsd">
 
     <input>

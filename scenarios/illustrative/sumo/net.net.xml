@@ -1,6 +1,6 @@
 <?xml version="1.0" encoding="UTF-8"?>
 
-<!-- generated on 2026-12-15T10:50:54.050251+00:00 by Eclipse SUMO netconvert 1.28.0
+<!-- generated on 2026-12-15T11:22:18.222241+00:00 by Eclipse SUMO netconvert 1.28.0
 <netconvertConfiguration xmlns:xsi="http://www.w3.org/2001/XMLSchema-instance" xsi:noNamespaceSchemaLocation="http://sumo.dlr.de/xsd/netconvertConfiguration.xsd">
 
     <input>
@@ -45,22 +45,31 @@
         <lane id=":11_1_0" index="0" speed="14.16" length="7.85" shape="4143.29,2347.46 4151.14,2347.46"/>
     </edge>
     <edge id=":13_0" function="internal">
-        <lane id=":13_0_0" index="0" speed="14.17" length="18.27" shape="3321.13,1597.76 3339.41,1597.76"/>
+        <lane id=":13_0_0" index="0" speed="14.24" length="18.27" shape="3321.13,1597.76 3339.41,1597.76"/>
     </edge>
     <edge id=":13_1" function="internal">
-        <lane id=":13_1_0" index="0" speed="14.12" length="17.33" shape="3321.13,1597.76 3325.25,1598.14 3329.70,1599.23 3333.90,1600.96 3337.27,1603.24"/>
+        <lane id=":13_1_0" index="0" speed="14.14" length="17.33" shape="3321.13,1597.76 3325.25,1598.14 3329.70,1599.23 3333.90,1600.96 3337.27,1603.24"/>
     </edge>
     <edge id=":13_2" function="internal">
-        <lane id=":13_2_0" index="0" speed="3.65" length="4.67" shape="3321.13,1597.76 3322.33,1598.56 3322.73,1599.36 3322.33,1600.16 3321.13,1600.96"/>
+        <lane id=":13_2_0" index="0" speed="3.65" length="1.44" shape="3321.13,1597.76 3322.33,1598.56"/>
+    </edge>
+    <edge id=":13_6" function="internal">
+        <lane id=":13_6_0" index="0" speed="3.65" length="3.23" shape="3322.33,1598.56 3322.73,1599.36 3322.33,1600.16 3321.13,1600.96"/>
     </edge>
     <edge id=":13_3" function="internal">
         <lane id=":13_3_0" index="0" speed="5.67" length="9.24" shape="3324.52,1606.82 3325.58,1604.26 3325.37,1602.43 3323.88,1601.33 3321.13,1600.96"/>
     </edge>
     <edge id=":13_4" function="internal">
-        <lane id=":13_4_0" index="0" speed="11.50" length="18.30" shape="3324.52,1606.82 3327.41,1602.86 3330.85,1600.03 3334.85,1598.33 3339.41,1597.76"/>
+        <lane id=":13_4_0" index="0" speed="11.50" length="7.54" shape="3324.52,1606.82 3327.41,1602.86 3329.45,1601.19"/>
     </edge>
     <edge id=":13_5" function="internal">
-        <lane id=":13_5_0" index="0" speed="7.86" length="15.93" shape="3324.52,1606.82 3327.48,1602.85 3330.59,1600.93 3333.85,1601.06 3337.27,1603.24"/>
+        <lane id=":13_5_0" index="0" speed="7.86" length="7.84" shape="3324.52,1606.82 3327.48,1602.85 3329.93,1601.34"/>
+    </edge>
+    <edge id=":13_7" function="internal">
+        <lane id=":13_7_0" index="0" speed="11.50" length="10.76" shape="3329.45,1601.19 3330.85,1600.03 3334.85,1598.33 3339.41,1597.76"/>
+    </edge>
+    <edge id=":13_8" function="internal">
+        <lane id=":13_8_0" index="0" speed="7.86" length="8.09" shape="3329.93,1601.34 3330.59,1600.93 3333.85,1601.06 3337.27,1603.24"/>
     </edge>
     <edge id=":14_0" function="internal">
         <lane id=":14_0_0" index="0" speed="14.32" length="0.10" shape="2664.93,1600.96 2664.93,1600.96"/>
@@ -72,7 +81,7 @@
         <lane id=":14_4_0" index="0" speed="3.65" length="2.34" shape="2663.33,1599.36 2663.73,1598.56 2664.93,1597.76"/>
     </edge>
     <edge id=":14_2" function="internal">
-        <lane id=":14_2_0" index="0" speed="13.88" length="0.10" shape="2664.93,1597.76 2664.93,1597.76"/>
+        <lane id=":14_2_0" index="0" speed="13.95" length="0.10" shape="2664.93,1597.76 2664.93,1597.76"/>
     </edge>
     <edge id=":14_3" function="internal">
         <lane id=":14_3_0" index="0" speed="3.65" length="2.34" shape="2664.93,1597.76 2666.13,1598.56 2666.53,1599.36"/>
@@ -127,7 +136,7 @@
         <lane id="11-12_0" index="0" speed="13.96" length="1249.50" shape="4151.14,2347.46 5397.84,2347.46"/>
     </edge>
     <edge id="13-11" from="13" to="11" priority="-1" length="999.60">
-        <lane id="13-11_0" index="0" speed="14.36" length="999.60" shape="3337.27,1603.24 4144.78,2343.63"/>
+        <lane id="13-11_0" index="0" speed="14.27" length="999.60" shape="3337.27,1603.24 4144.78,2343.63"/>
     </edge>
     <edge id="13-14" from="13" to="14" priority="-1" length="666.40">
         <lane id="13-14_0" index="0" speed="14.46" length="666.40" shape="3321.13,1600.96 2664.93,1600.96"/>
@@ -136,7 +145,7 @@
         <lane id="13-4_0" index="0" speed="14.46" length="833.00" shape="3339.41,1597.76 4163.33,1597.76"/>
     </edge>
     <edge id="14-13" from="14" to="13" priority="-1" length="666.40">
-        <lane id="14-13_0" index="0" speed="13.88" length="666.40" shape="2664.93,1597.76 3321.13,1597.76"/>
+        <lane id="14-13_0" index="0" speed="14.02" length="666.40" shape="2664.93,1597.76 3321.13,1597.76"/>
     </edge>
     <edge id="14-3" from="14" to="3" priority="-1" length="666.40">
         <lane id="14-3_0" index="0" speed="14.17" length="666.40" shape="2664.93,1600.96 2003.20,1600.96"/>
@@ -148,7 +157,7 @@
         <lane id="3-14_0" index="0" speed="13.88" length="666.40" shape="2003.20,1597.76 2664.93,1597.76"/>
     </edge>
     <edge id="3-5" from="3" to="5" priority="-1" length="1249.50">
-        <lane id="3-5_0" index="0" speed="14.35" length="1249.50" shape="2000.08,1593.08 2497.52,399.22"/>
+        <lane id="3-5_0" index="0" speed="15.81" length="1249.50" shape="2000.08,1593.08 2497.52,399.22"/>
     </edge>
     <edge id="4-8" from="4" to="8" priority="-1" length="1249.50">
         <lane id="4-8_0" index="0" speed="13.88" length="1249.50" shape="4163.33,1597.76 5409.16,1597.76"/>
@@ -176,13 +185,13 @@
         <request index="1" response="01" foes="01" cont="0"/>
     </junction>
     <junction id="12" type="dead_end" x="5397.84" y="2349.06" incLanes="11-12_0" intLanes="" shape="5397.84,2345.86 5397.84,2349.06"/>
-    <junction id="13" type="priority" x="3330.67" y="1599.36" incLanes="14-13_0 10-13_0" intLanes=":13_0_0 :13_1_0 :13_2_0 :13_3_0 :13_4_0 :13_5_0" shape="3336.19,1604.42 3338.35,1602.06 3337.16,1600.56 3337.14,1600.04 3337.51,1599.66 3338.26,1599.44 3339.41,1599.36 3339.41,1596.16 3321.13,1596.16 3321.13,1602.56 3323.13,1602.95 3323.63,1603.43 3323.80,1604.10 3323.64,1604.97 3323.14,1606.03 3325.91,1607.62 3327.52,1605.24 3329.17,1603.60 3330.86,1602.69 3332.59,1602.53 3334.37,1603.10">
-        <request index="0" response="010000" foes="010000" cont="0"/>
-        <request index="1" response="110000" foes="110000" cont="0"/>
-        <request index="2" response="001000" foes="001000" cont="0"/>
+    <junction id="13" type="priority" x="3330.67" y="1599.36" incLanes="14-13_0 10-13_0" intLanes=":13_0_0 :13_1_0 :13_6_0 :13_3_0 :13_7_0 :13_8_0" shape="3336.19,1604.42 3338.35,1602.06 3337.16,1600.56 3337.14,1600.04 3337.51,1599.66 3338.26,1599.44 3339.41,1599.36 3339.41,1596.16 3321.13,1596.16 3321.13,1602.56 3323.13,1602.95 3323.63,1603.43 3323.80,1604.10 3323.64,1604.97 3323.14,1606.03 3325.91,1607.62 3327.52,1605.24 3329.17,1603.60 3330.86,1602.69 3332.59,1602.53 3334.37,1603.10">
+        <request index="0" response="000000" foes="010000" cont="0"/>
+        <request index="1" response="000000" foes="110000" cont="0"/>
+        <request index="2" response="001000" foes="001000" cont="1"/>
         <request index="3" response="000000" foes="000100" cont="0"/>
-        <request index="4" response="000000" foes="000011" cont="0"/>
-        <request index="5" response="000000" foes="000010" cont="0"/>
+        <request index="4" response="000011" foes="000011" cont="1"/>
+        <request index="5" response="000010" foes="000010" cont="1"/>
     </junction>
     <junction id="14" type="priority" x="2664.93" y="1599.36" incLanes="13-14_0 3-14_0" intLanes=":14_0_0 :14_4_0 :14_2_0 :14_5_0" shape="2664.93,1602.56 2664.93,1596.16 2664.93,1602.56">
         <request index="0" response="0000" foes="1000" cont="0"/>
@@ -214,6 +223,9 @@
     <junction id="8" type="dead_end" x="5412.83" y="1599.36" incLanes="7-8_0 4-8_0" intLanes="" shape="5412.46,1593.12 5409.81,1594.92 5410.12,1595.61 5410.07,1595.85 5409.90,1596.02 5409.59,1596.13 5409.16,1596.16 5409.16,1599.36 5411.34,1599.19 5412.88,1598.67 5413.75,1597.80 5413.98,1596.59 5413.55,1595.03"/>
     <junction id="9" type="dead_end" x="2149.14" y="2898.84" incLanes="" intLanes="" shape="2149.14,2898.84 2147.25,2896.26"/>
 
+    <junction id=":13_6_0" type="internal" x="3322.33" y="1598.56" incLanes=":13_2_0 10-13_0" intLanes=":13_3_0"/>
+    <junction id=":13_7_0" type="internal" x="3329.45" y="1601.19" incLanes=":13_4_0 14-13_0" intLanes=":13_0_0 :13_1_0"/>
+    <junction id=":13_8_0" type="internal" x="3329.93" y="1601.34" incLanes=":13_5_0 14-13_0" intLanes=":13_1_0"/>
     <junction id=":14_4_0" type="internal" x="2663.33" y="1599.36" incLanes=":14_1_0 3-14_0" intLanes=":14_2_0"/>
     <junction id=":14_5_0" type="internal" x="2666.53" y="1599.36" incLanes=":14_3_0 13-14_0" intLanes=":14_0_0"/>
     <junction id=":3_4_0" type="internal" x="2000.61" y="1600.47" incLanes=":3_0_0 2-3_0" intLanes=":3_2_0 :3_3_0"/>
@@ -222,14 +234,14 @@
     <connection from="1-2" to="2-3" fromLane="0" toLane="0" via=":2_0_0" dir="s" state="M"/>
     <connection from="10-11" to="11-12" fromLane="0" toLane="0" via=":11_1_0" dir="s" state="m"/>
     <connection from="10-13" to="13-14" fromLane="0" toLane="0" via=":13_3_0" dir="r" state="M"/>
-    <connection from="10-13" to="13-4" fromLane="0" toLane="0" via=":13_4_0" dir="L" state="M"/>
-    <connection from="10-13" to="13-11" fromLane="0" toLane="0" via=":13_5_0" dir="l" state="M"/>
+    <connection from="10-13" to="13-4" fromLane="0" toLane="0" via=":13_4_0" dir="L" state="m"/>
+    <connection from="10-13" to="13-11" fromLane="0" toLane="0" via=":13_5_0" dir="l" state="m"/>
     <connection from="13-11" to="11-12" fromLane="0" toLane="0" via=":11_0_0" dir="s" state="M"/>
     <connection from="13-14" to="14-3" fromLane="0" toLane="0" keepClear="0" via=":14_0_0" dir="s" state="M"/>
     <connection from="13-14" to="14-13" fromLane="0" toLane="0" via=":14_1_0" dir="t" state="m"/>
     <connection from="13-4" to="4-8" fromLane="0" toLane="0" via=":4_0_0" dir="s" state="M"/>
-    <connection from="14-13" to="13-4" fromLane="0" toLane="0" via=":13_0_0" dir="s" state="m"/>
-    <connection from="14-13" to="13-11" fromLane="0" toLane="0" via=":13_1_0" dir="L" state="m"/>
+    <connection from="14-13" to="13-4" fromLane="0" toLane="0" via=":13_0_0" dir="s" state="M"/>
+    <connection from="14-13" to="13-11" fromLane="0" toLane="0" via=":13_1_0" dir="L" state="M"/>
     <connection from="14-13" to="13-14" fromLane="0" toLane="0" via=":13_2_0" dir="t" state="m"/>
     <connection from="14-3" to="3-5" fromLane="0" toLane="0" via=":3_0_0" dir="l" state="m"/>
     <connection from="14-3" to="3-14" fromLane="0" toLane="0" via=":3_1_0" dir="t" state="m"/>
@@ -249,10 +261,13 @@
     <connection from=":11_1" to="11-12" fromLane="0" toLane="0" dir="s" state="M"/>
     <connection from=":13_0" to="13-4" fromLane="0" toLane="0" dir="s" state="M"/>
     <connection from=":13_1" to="13-11" fromLane="0" toLane="0" dir="L" state="M"/>
-    <connection from=":13_2" to="13-14" fromLane="0" toLane="0" dir="t" state="M"/>
+    <connection from=":13_2" to="13-14" fromLane="0" toLane="0" via=":13_6_0" dir="t" state="m"/>
+    <connection from=":13_6" to="13-14" fromLane="0" toLane="0" dir="t" state="M"/>
     <connection from=":13_3" to="13-14" fromLane="0" toLane="0" dir="r" state="M"/>
-    <connection from=":13_4" to="13-4" fromLane="0" toLane="0" dir="L" state="M"/>
-    <connection from=":13_5" to="13-11" fromLane="0" toLane="0" dir="l" state="M"/>
+    <connection from=":13_4" to="13-4" fromLane="0" toLane="0" via=":13_7_0" dir="L" state="m"/>
+    <connection from=":13_7" to="13-4" fromLane="0" toLane="0" dir="L" state="M"/>
+    <connection from=":13_5" to="13-11" fromLane="0" toLane="0" via=":13_8_0" dir="l" state="m"/>
+    <connection from=":13_8" to="13-11" fromLane="0" toLane="0" dir="l" state="M"/>
     <connection from=":14_0" to="14-3" fromLane="0" toLane="0" dir="s" state="M"/>
     <connection from=":14_1" to="14-13" fromLane="0" toLane="0" via=":14_4_0" dir="t" state="m"/>
     <connection from=":14_4" to="14-13" fromLane="0" toLane="0" dir="t" state="M"/>
