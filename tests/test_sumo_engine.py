@@ -12,7 +12,8 @@ import numpy as np
 import pytest
 
 from marvel_sumo.engine import UNKNOWN, GraphEngine
-from marvel_sumo.engine.sumo import SumoEngine, robot_vehicle
+from marvel_sumo.engine.sumo import MISSED_TURN, SumoEngine, robot_vehicle
+from marvel_sumo.errors import MarvelError
 from marvel_sumo.engine.world import sample_open
 from marvel_sumo.evaluate import episode_seeds, evaluate
 from marvel_sumo.policies import PolicySpec
@@ -21,6 +22,7 @@ from marvel_sumo.network import open_network
 from marvel_sumo.sumo import session
 from marvel_sumo.sumo.bundle import shipped_bundle
 from marvel_sumo.sumo.session import Simulation, close_edges, sumo_command
+from marvel_sumo.sumo.warm import state_file
 
 from sumo_support import bundle_for, random_mission
 
@@ -218,3 +220,31 @@ def test_two_hundred_episodes_in_one_worker_keep_memory_flat(illustrative):
                           capture_output=True, text=True, check=True)
     after_20, after_200 = json.loads(done.stdout.strip().splitlines()[-1])
     assert after_200 < 1.10 * after_20
+
+
+def test_lookahead_is_validated_and_never_skips_a_decision(b_first, shipped_illustrative):
+    with pytest.raises(MarvelError, match="lookahead"):
+        SumoEngine(lookahead_m=0)
+    engine = SumoEngine(bundle=str(shipped_illustrative.directory), lookahead_m=1.0)
+    view = engine._view(b_first)
+    engine.run_episode(b_first, PolicySpec("let").build(), 0)  # reads the net as SUMO built it
+    top = view.speed_ms * (1 + 2 * engine.robot_speed_dev)
+    assert np.all(engine.lookahead(view) >= 2 * top)  # two steps at the fastest a robot drives
+    for seed in range(4):  # even a 1 m request decides in time: no robot misses its turn
+        result = engine.run_episode(b_first, PolicySpec("let").build(), seed)
+        assert all(o.failure != MISSED_TURN for o in result.robots)
+        assert all(o.arrival_time is not None for o in result.robots)
+
+
+def test_warm_state_is_made_once_and_episodes_start_from_it(b_first, shipped_illustrative,
+                                                            tmp_path, monkeypatch):
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path))
+    engine = SumoEngine(bundle=str(shipped_illustrative.directory), warmup_s=600)
+    engine.prepare(b_first)
+    state = state_file(shipped_illustrative, 600)
+    assert state.exists() and state.is_relative_to(tmp_path)
+    made = state.stat().st_mtime_ns
+    first = engine.run_episode(b_first, PolicySpec("let").build(), 5)
+    assert engine.run_episode(b_first, PolicySpec("let").build(), 5) == first
+    assert state.stat().st_mtime_ns == made
+    assert first.traffic.robot_insertion_delay_s == [0.0, 0.0]

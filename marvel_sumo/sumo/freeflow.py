@@ -72,11 +72,13 @@ def measure_uncongested(network: RoadNetwork, folder: Path, ids: list[str],
                                 departSpeed="max")
         ET.SubElement(vehicle, "route", edges=" ".join(route))
     ET.ElementTree(root).write(work / "probes.rou.xml", encoding="UTF-8", xml_declaration=True)
-    # a probe stuck at a junction (waiting on another probe) is teleported, and not counted
+    # a probe stuck at a junction is teleported, one that cannot enter is dropped: neither counts
     run_tool("sumo", ["--net-file", "../net.net.xml", "--additional-files", "../vtypes.add.xml",
                       "--route-files", "probes.rou.xml", "--vehroute-output", "probes.out.xml",
                       "--vehroute-output.exit-times", "--time-to-teleport", f"{STUCK_S:g}",
                       "--tripinfo-output", "probes.trips.xml", "--seed", "0",
+                      "--max-depart-delay", f"{STUCK_S:g}",
+                      "--end", f"{len(probes) * DEPART_GAP_S + 3600:g}",
                       "--no-step-log", "--no-warnings", "--duration-log.disable"], work)
     teleported = {element.get("id") for _, element in ET.iterparse(work / "probes.trips.xml")
                   if element.tag == "tripinfo" and element.get("vaporized") or
