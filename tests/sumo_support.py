@@ -43,10 +43,13 @@ def user_equilibrium(network, iterations: int = 60) -> tuple[np.ndarray, np.ndar
 
     def all_or_nothing(c):
         n = network.num_nodes
-        graph = csr_matrix((c + 1e-9, (network.tail, network.head)), shape=(n, n))
         volume = np.zeros(network.num_edges)
         trips = network.trips
         for o in np.unique(trips.origin):
+            # zones are sources and sinks only: no path leaves a zone other than its origin
+            through_zone = network.is_zone[network.tail] & (network.tail != network.index(int(o)))
+            weight = np.where(through_zone, 1e9, c + 1e-9)
+            graph = csr_matrix((weight, (network.tail, network.head)), shape=(n, n))
             _, pred = dijkstra(graph, indices=network.index(int(o)), return_predecessors=True)
             for d, f in zip(trips.destination[trips.origin == o], trips.flow[trips.origin == o]):
                 v = network.index(int(d))
@@ -72,7 +75,7 @@ def network_with_equilibrium(name: str, folder: Path, demand_factor: float = 2.0
     target = folder / name
     target.mkdir(parents=True, exist_ok=True)
     for kind in ("net", "node"):
-        shutil.copy(source.sources[kind], target)
+        shutil.copy(source.sources[kind], target / f"{name}_{kind}.tntp")
     tntp.write_trips(target / f"{name}_trips.tntp",
                      replace(source.trips, flow=demand_factor * source.trips.flow))
     network = open_network(target)

@@ -107,8 +107,9 @@ def episodes(args) -> None:
                                     for e in np.flatnonzero(~sample_open(scenario, seed))])
                 traci.simulationStep(traci.simulation.getTime() + seconds)
             plain.append(time.perf_counter() - started)
+        ratio = np.sum(walls) / np.sum(plain)
         print(f"  plain libsumo (same warm state, closures and simulated time, no robots): "
-              f"{np.mean(plain):.2f} s -> co-simulation overhead x{np.sum(walls) / np.sum(plain):.2f}")
+              f"{np.mean(plain):.2f} s -> co-simulation overhead x{ratio:.2f}")
         for workers in (1, 2):
             started = time.perf_counter()
             list(SumoEngine(bundle=str(bundle.directory), workers=workers).episodes(

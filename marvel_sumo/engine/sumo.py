@@ -300,14 +300,14 @@ def _worker_episode(seed: int) -> EpisodeResult:
 class _Closures:
     """Keeps background traffic off the episode's closed edges (the rerouting device)."""
 
-    def __init__(self, traci, view: _NetView, closed: set[str], traffic: Traffic,
-                 robots: set[str]) -> None:
-        self.traci, self.view, self.closed, self.traffic = traci, view, closed, traffic
-        self.robots = robots
+    def __init__(self, traci, closed: set[str], traffic: Traffic, robots: set[str]) -> None:
+        self.traci, self.closed, self.traffic, self.robots = traci, closed, traffic, robots
 
     def start(self) -> None:
         """Vehicles of the warm state: off closed edges, routed around the closures."""
         traci = self.traci
+        if not self.closed:
+            return
         for vehicle in traci.vehicle.getIDList():
             if traci.vehicle.getRoadID(vehicle) in self.closed or (
                     traci.vehicle.getRoadID(vehicle).startswith(":")
@@ -419,7 +419,7 @@ class _Episode:
         self.bound_s = [self.units.seconds(engine.time_bound_factor * r.budget) for r in robots]
         self.lookahead = engine.lookahead(view)
         self.traffic = Traffic()
-        self.closures = _Closures(traci, view, closed, self.traffic, set(self.vehicles))
+        self.closures = _Closures(traci, closed, self.traffic, set(self.vehicles))
         self.start = traci.simulation.getTime()
 
     def now(self) -> float:

@@ -3,8 +3,9 @@
 A SUMO vehicle loses time at every junction (the internal lane, the turn speed, a signal's red
 phase), so ``length / speed`` understates its uncongested link time: about 2 % on SiouxFalls,
 enough to halve the on-time rate of a budget set at free-flow path times. Here robot-type probe
-vehicles drive every turn pair (in-edge, edge, out-edge; u-turns only where nothing else leads on) through an empty network;
-an edge's time runs from leaving the edge before it to leaving it (the TNTP link model: the
+vehicles drive up to :data:`MAX_PAIRS` turn pairs (in-edge, edge, out-edge; u-turns only where
+nothing else leads on) of every edge, :data:`DEPART_GAP_S` apart, through an empty network; an
+edge's time runs from leaving the edge before it to leaving it (the TNTP link model: the
 junction at its start included). Speeds are then raised by measured / target and the net is
 rebuilt, a few times (a fixed-point iteration; the junction part does not scale with speed).
 Speeds are capped at :data:`MAX_SPEED_FACTOR` times the TNTP speed; what stays off target is
