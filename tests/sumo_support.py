@@ -11,6 +11,7 @@ import numpy as np
 from marvel_sumo.network import open_network
 from marvel_sumo.scenario import CostModel, Scenario, team_scenario
 from marvel_sumo.sumo import Bundle, convert_network
+from marvel_sumo.sumo.convert import ConvertOptions
 
 SHARED_NETWORKS = ("SiouxFalls", "Anaheim", "Winnipeg", "Barcelona", "Eastern-Massachusetts",
                    "Berlin-Friedrichshain", "Berlin-Mitte-Center")
@@ -18,8 +19,11 @@ SHARED_NETWORKS = ("SiouxFalls", "Anaheim", "Winnipeg", "Barcelona", "Eastern-Ma
 
 @functools.cache
 def bundle_for(name: str, base: Path) -> Bundle:
-    """The bundle of network ``name`` (default options), converted at most once per session."""
-    return convert_network(open_network(name), base / "bundles" / name)
+    """The bundle of network ``name`` with unrouted background trips (the equilibrium
+    assignment is tested on its own: on the big networks it takes minutes), converted at most
+    once per session."""
+    return convert_network(open_network(name), base / "bundles" / name,
+                           options=ConvertOptions(assignment="none"))
 
 
 def random_mission(network_name: str, robots: int = 3, fraction: float = 0.3, seed: int = 1

@@ -47,3 +47,14 @@ def test_validation_table_meets_its_targets(tmp_path, capsys):
     assert len(rows) == 17
     used = [r for r in rows if float(r["equilibrium_veh_h"]) > 0]
     assert used and all(float(r["geh"]) < 5 for r in used)
+
+
+@pytest.mark.slow
+def test_sioux_falls_background_reproduces_the_equilibrium_volumes(networks_dir, tmp_path):
+    from marvel_sumo.sumo import convert_network
+    from marvel_sumo.sumo.convert import ConvertOptions
+    bundle = convert_network(open_network("SiouxFalls"), tmp_path / "sf",
+                             options=ConvertOptions(validate=True))
+    validation = bundle.document["validation"]
+    assert validation["volumes_pass"] and validation["geh_below_5"] >= 0.85
+    assert validation["teleports"] == 0
