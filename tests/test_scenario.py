@@ -139,7 +139,12 @@ def test_shipped_calibrated_scenario_reads_sumo_travel_times(b_first):
     calibrated = load_scenario(SHIPPED / "illustrative_b_first_sumo.toml")
     net = calibrated.network
     assert calibrated.cost.mean == "calibrated"
-    assert calibrated.robots == b_first.robots
-    # Under traffic every link is slower than its free-flow time, and σ comes from the file.
-    assert np.all(calibrated.mu >= net.free_flow_time)
+    # Budgets keep each robot's tf on the calibrated costs (marvel_sumo.sumo.rebudget).
+    from marvel_sumo.sumo.rebudget import calibrated_scenario
+    moved = calibrated_scenario(b_first, calibrated.cost.calibration)
+    assert [r.budget for r in calibrated.robots] == \
+        pytest.approx([r.budget for r in moved.robots], abs=1e-3)
+    # The bundle's speeds are free-flow matched and its traffic light: links stay within 10 %
+    # of their free-flow times; σ comes from the file.
+    assert np.all(np.abs(calibrated.mu / net.free_flow_time - 1) < 0.1)
     assert not np.allclose(calibrated.sigma, 0.1 * calibrated.mu)
