@@ -33,6 +33,9 @@ def register(sub) -> None:
                         help="fraction of edges that are uncertain (default 0.1)")
     parser.add_argument("--seed", type=validate.seed, default=0,
                         help="seed of the team and cost model")
+    parser.add_argument("--calibration", type=Path, default=None,
+                        help="a calibration file (marvel-sumo calibrate): costs from it, budgets "
+                             "recomputed on them (same tf)")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.set_defaults(func=run)
 
@@ -56,6 +59,9 @@ def run(args) -> int:
                                                         tf=(args.tf,))
     except ValueError as exc:
         raise MarvelError(str(exc)) from None
+    if args.calibration:
+        from marvel_sumo.sumo.rebudget import calibrated_scenario
+        scenario = calibrated_scenario(scenario, args.calibration, name=scenario.name)
     spec = args.network
     if Path(spec).exists():
         spec = str(Path(resolve_network(spec)).resolve())

@@ -8,6 +8,7 @@ given a nominal length.
 
 from __future__ import annotations
 
+import hashlib
 import json
 import xml.etree.ElementTree as ET
 from dataclasses import dataclass
@@ -19,7 +20,7 @@ from marvel_sumo.network.road import RoadNetwork
 from marvel_sumo.sumo.units import Units
 
 MAP_FILE = "bundle.json"
-FORMAT = 2
+FORMAT = 3
 
 
 @dataclass(frozen=True, eq=False)
@@ -48,6 +49,19 @@ class Bundle:
     @property
     def name(self) -> str:
         return self.document["network"]
+
+    @cached_property
+    def identity(self) -> str:
+        """A digest of what makes this bundle's traffic: its network, options, demand and every
+        link as built (calibrations and warm states name the bundle they were made in)."""
+        keys = ("format", "network", "options", "demand", "edges", "free_flow_match")
+        digest = hashlib.sha256(json.dumps({k: self.document.get(k) for k in keys},
+                                           sort_keys=True).encode())
+        for kind in ("net", "vtypes", "routes", "trips"):  # what SUMO actually loads
+            path = self.file(kind)
+            if path is not None and path.exists():
+                digest.update(path.read_bytes())
+        return digest.hexdigest()[:16]
 
     @cached_property
     def units(self) -> Units:
@@ -95,3 +109,16 @@ def read_net_connections(net_file: Path) -> set[tuple[str, str]]:
                 turns.add((element.get("from"), element.get("to")))
             element.clear()
     return turns
+
+
+#: A network folder may carry its own bundle in this subfolder (the illustrative one does).
+SHIPPED_FOLDER = "sumo"
+
+
+def shipped_bundle(network: RoadNetwork) -> Bundle | None:
+    """The bundle shipped next to ``network``'s files, if there is one."""
+    net_file = network.sources.get("net")
+    if not net_file:
+        return None
+    folder = Path(net_file).parent / SHIPPED_FOLDER
+    return Bundle.load(folder) if (folder / MAP_FILE).exists() else None

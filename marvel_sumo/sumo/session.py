@@ -8,6 +8,7 @@ every outcome, a policy's exception included.
 from __future__ import annotations
 
 import logging
+import os
 from pathlib import Path
 from typing import Iterable
 
@@ -18,6 +19,7 @@ from marvel_sumo.sumo.tools import SumoToolError, binary
 log = logging.getLogger(__name__)
 
 STEP_LENGTH_S = 1.0
+DEFAULT_TELEPORT_S = 300.0
 #: The only class still allowed on a closed edge; ordinary traffic and robots are not.
 CLOSED_TO = ["authority"]
 
@@ -26,17 +28,24 @@ _open: list["Simulation"] = []
 
 def sumo_command(bundle: Bundle, seed: int, background: bool = True,
                  additional: Iterable[Path] = (), extra: Iterable[str] = ()) -> list[str]:
-    """The ``sumo`` arguments of a headless, seeded, teleport-free run of ``bundle``."""
+    """The ``sumo`` arguments of a headless, seeded run of ``bundle``.
+
+    Background vehicles are routed to their destination junction (``--junction-taz``) by their
+    rerouting device (``--device.rerouting.with-taz``): at insertion, around closed edges. A
+    vehicle stuck for the bundle's time-to-teleport is teleported (and counted by the engine).
+    """
     additional_files = [str(bundle.file("vtypes")), *map(str, additional)]
+    teleport_s = bundle.document.get("options", {}).get("teleport_s", DEFAULT_TELEPORT_S)
     command = [binary("sumo"), "--net-file", str(bundle.file("net")),
                "--additional-files", ",".join(additional_files),
                "--seed", str(int(seed)), "--step-length", f"{STEP_LENGTH_S:g}",
-               "--time-to-teleport", "-1", "--junction-taz", "--ignore-route-errors",
+               "--time-to-teleport", f"{teleport_s:g}", "--junction-taz",
+               "--device.rerouting.with-taz", "--ignore-route-errors",
                "--collision.action", "warn", "--no-step-log", "--no-warnings",
                "--duration-log.disable"]
-    trips = bundle.file("trips")
-    if background and trips is not None:
-        command += ["--route-files", str(trips)]
+    routes = bundle.file("routes") or bundle.file("trips")
+    if background and routes is not None:
+        command += ["--route-files", str(routes)]
     return command + list(extra)
 
 
@@ -49,12 +58,28 @@ def libsumo_module():
     return libsumo
 
 
-class Simulation:
-    """``with Simulation(command) as traci:`` runs libsumo and always closes it."""
+def traci_module():
+    try:
+        import traci
+    except ImportError:
+        raise SumoToolError("the 'traci' package is not installed (pip install traci)") from None
+    return traci
 
-    def __init__(self, command: list[str]) -> None:
+
+class Simulation:
+    """``with Simulation(command) as traci:`` runs libsumo and always closes it.
+
+    With ``gui=True`` the same calls go through TraCI to ``sumo-gui`` (a socket, about 100 times
+    slower per call; needs a display), for watching one episode.
+    """
+
+    def __init__(self, command: list[str], gui: bool = False) -> None:
         self.command = command
-        self.libsumo = libsumo_module()
+        if gui:
+            if not os.environ.get("DISPLAY") and not os.environ.get("WAYLAND_DISPLAY"):
+                raise SumoToolError("--gui needs a display (DISPLAY is not set)")
+            self.command = [binary("sumo-gui"), *command[1:], "--start", "--quit-on-end"]
+        self.libsumo = traci_module() if gui else libsumo_module()
 
     def __enter__(self):
         if _open:
