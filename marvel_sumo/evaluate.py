@@ -12,7 +12,7 @@ import math
 import time
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Iterable, Iterator
+from typing import Callable, Iterable, Iterator
 
 from scipy.special import ndtri
 
@@ -145,12 +145,14 @@ def run_episodes(scenario: Scenario, spec: PolicySpec, seeds: Iterable[int], eng
 
 
 def evaluate(scenario: Scenario, spec: PolicySpec, episodes: int = 10_000, seed: int = 0,
-             engine=None, progress: bool = False, backend: Backend | None = None) -> dict:
+             engine=None, progress: bool = False, backend: Backend | None = None,
+             observe: Callable[[EpisodeResult], None] | None = None) -> dict:
     """Evaluate a policy over ``episodes`` common-random-number episodes; returns the JSON summary.
 
     ``backend`` (see `marvel_sumo.backends`) spreads the episodes over worker processes or a Ray
     cluster in chunks of at most ``episodes / (8 · workers)``; the summary is the same whichever
-    backend ran them (only ``wall_s`` differs).
+    backend ran them (only ``wall_s`` differs). ``observe`` sees every episode's result, in
+    seed order (e.g. to keep SUMO's traffic figures).
     """
     engine = engine or GraphEngine()
     board = Scoreboard(scenario)
@@ -165,6 +167,8 @@ def evaluate(scenario: Scenario, spec: PolicySpec, episodes: int = 10_000, seed:
                        unit="ep", leave=False)
     for result in results:
         board.add(result)
+        if observe is not None:
+            observe(result)
         if progress and board.episodes % 500 == 0:
             results.set_postfix(team_sota=f"{board.team_sota:.3f}")
     summary = board.summary(spec.name, engine.name, seed, time.perf_counter() - started)

@@ -149,7 +149,7 @@ def validation_text(v: dict) -> str:
 
 
 def _simulate(args) -> int:
-    from marvel_sumo.engine.sumo import SumoEngine, TrafficRecorder, traffic_summary
+    from marvel_sumo.engine.sumo import SumoEngine, traffic_summary
     from marvel_sumo.evaluate import evaluate
     from marvel_sumo.scenario import load_scenario
     from marvel_sumo.sumo.consistency import cost_model_mismatch
@@ -171,12 +171,13 @@ def _simulate(args) -> int:
     mismatch = cost_model_mismatch(scenario, bundle)
     if mismatch and not args.allow_mismatch:
         raise MarvelError(f"{args.scenario}: {mismatch} (or pass --allow-mismatch)")
-    recorder = TrafficRecorder(engine)
-    summary = evaluate(scenario, policy_spec(args), args.episodes, args.seed, engine=recorder,
-                       progress=not args.json, backend=backend_from(args))
+    traffic = []  # each episode's traffic figures, in seed order
+    summary = evaluate(scenario, policy_spec(args), args.episodes, args.seed, engine=engine,
+                       progress=not args.json, backend=backend_from(args),
+                       observe=lambda result: traffic.append(result.traffic))
     summary["bundle"] = {"path": str(bundle.directory), "identity": bundle.identity,
                          "cost_model_mismatch": mismatch}
-    summary["traffic"] = traffic_summary(recorder.traffic)
+    summary["traffic"] = traffic_summary(traffic)
     if args.json:
         print_json(summary)
     else:

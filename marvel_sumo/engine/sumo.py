@@ -599,19 +599,3 @@ def traffic_summary(traffic: list[Traffic]) -> dict:
                                   "max": float(np.max(losses)) if losses else 0.0}}
 
 
-@dataclass
-class TrafficRecorder:
-    """Wraps an engine for :func:`~marvel_sumo.evaluate.evaluate`, keeping each episode's
-    :class:`Traffic` (in seed order) for the report."""
-
-    engine: SumoEngine
-    traffic: list[Traffic] = field(default_factory=list)
-
-    @property
-    def name(self) -> str:
-        return self.engine.name
-
-    def episodes(self, scenario: Scenario, spec, seeds: Iterable[int]) -> Iterator[EpisodeResult]:
-        for result in self.engine.episodes(scenario, spec, seeds):
-            self.traffic.append(result.traffic)
-            yield result

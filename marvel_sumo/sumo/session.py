@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import logging
 import os
+import signal
+import threading
 from pathlib import Path
 from typing import Iterable
 
@@ -85,23 +87,44 @@ class Simulation:
         if _open:
             raise MarvelError("a SUMO simulation is already running in this process "
                               "(libsumo allows one per process)")
+        # SUMO installs its own SIGINT/SIGTERM handlers on start: keep the process's (Ctrl-C and
+        # SIGTERM unwind the command, `marvel_sumo.children`).
+        handlers = _python_handlers()
         try:
             self.libsumo.start(self.command)
         except Exception as exc:  # libsumo raises its own error types
             self._close()
             raise SumoToolError(f"sumo could not start: {exc}") from None
+        finally:
+            _restore(handlers)
         _open.append(self)
         return self.libsumo
 
     def __exit__(self, *exc_info) -> None:
         _open.remove(self)
-        self._close()
+        handlers = _python_handlers()
+        try:
+            self._close()
+        finally:
+            _restore(handlers)
 
     def _close(self) -> None:
         try:
             self.libsumo.close()
         except Exception as exc:  # a crashed simulation must not leave the process unusable
             log.warning("closing SUMO failed: %s", exc)
+
+
+def _python_handlers() -> dict:
+    if threading.current_thread() is not threading.main_thread():
+        return {}
+    return {sig: signal.getsignal(sig) for sig in (signal.SIGINT, signal.SIGTERM)}
+
+
+def _restore(handlers: dict) -> None:
+    for sig, handler in handlers.items():
+        if handler is not None:
+            signal.signal(sig, handler)
 
 
 def running() -> bool:
