@@ -39,7 +39,7 @@ import numpy as np
 from scipy.special import ndtr
 
 from marvel_sumo.scenario.split import HELD_OUT, held_out, held_out_edge
-from marvel_sumo.network.paths import best_first_edge, follow_path
+from marvel_sumo.network.paths import follow_path
 from marvel_sumo.scenario.model import Robot, Scenario, UncertainSpec
 from marvel_sumo.scenario.team import HIGH_WEIGHT, LOW_PRIORITY_FACTOR, random_team
 
@@ -74,37 +74,29 @@ class _Paths:
         m = scenario.travel_time.raw_moments(scenario.mu, scenario.sigma, 2)
         self.mean, self.var = m[1], np.maximum(m[2] - m[1] ** 2, 0.0)
 
+    def _mask(self, blocked: int) -> np.ndarray | None:
+        if blocked < 0:
+            return None
+        mask = np.zeros(self.net.num_edges, dtype=bool)
+        mask[blocked] = True
+        return mask
+
     def to(self, target: int, blocked: int = -1) -> np.ndarray:
         key = (target, blocked)
         if key not in self._to:
-            mask = None
-            if blocked >= 0:
-                mask = np.zeros(self.net.num_edges, dtype=bool)
-                mask[blocked] = True
-            self._to[key] = self.s.reverse_graph.cost_to_go(self.s.mu, target, mask)[0]
+            self._to[key] = self.s.reverse_graph.cost_to_go(self.s.mu, target,
+                                                            self._mask(blocked))[0]
         return self._to[key]
 
-    def time(self, origin: int, target: int, blocked: int = -1) -> float:
-        """t(origin → target): the first step may leave a zone (origin), later ones may not."""
-        if origin == target:
-            return 0.0
-        mask = None
-        if blocked >= 0:
-            mask = np.zeros(self.net.num_edges, dtype=bool)
-            mask[blocked] = True
-        return best_first_edge(self.net, self.s.mu, self.to(target, blocked), origin, mask)[1]
-
     def route(self, origin: int, target: int, blocked: int = -1) -> list[int]:
-        mask = None
-        if blocked >= 0:
-            mask = np.zeros(self.net.num_edges, dtype=bool)
-            mask[blocked] = True
-        return follow_path(self.net, self.s.mu, self.to(target, blocked), origin, target, mask)
+        """The least-μ route's edges (the first step may leave a zone, later ones may not)."""
+        return follow_path(self.net, self.s.mu, self.to(target, blocked), origin, target,
+                           self._mask(blocked))
 
-    def on_time(self, budget: float, edges: list[int], extra_mu: float = 0.0,
-                extra_var: float = 0.0) -> float:
-        mu = float(self.mean[edges].sum()) + extra_mu
-        var = float(self.var[edges].sum()) + extra_var
+    def on_time(self, budget: float, edges: list[int]) -> float:
+        """Φ((T − m)/s) for a route with the model's true mean m and variance s²."""
+        mu = float(self.mean[edges].sum())
+        var = float(self.var[edges].sum())
         return float(ndtr((budget - mu) / np.sqrt(max(var, 1e-12))))
 
 
