@@ -38,7 +38,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.special import ndtr
 
-from marvel_sumo.scenario.split import HELD_OUT, held_out, held_out_edge
+from marvel_sumo.scenario.split import HELD_OUT, held_out_edge, split_team
 from marvel_sumo.network.paths import follow_path
 from marvel_sumo.scenario.model import Robot, Scenario, UncertainSpec
 from marvel_sumo.scenario.team import HIGH_WEIGHT, LOW_PRIORITY_FACTOR, random_team
@@ -102,10 +102,6 @@ class _Paths:
 
 def _nodes(net, origin: int, route: list[int]) -> list[int]:
     return [origin] + [int(net.head[e]) for e in route]
-
-
-def _pairs_ok(scenario: Scenario, split: str | None, holdout: float, o: int, d: int) -> bool:
-    return split is None or held_out(scenario, o, d, holdout) == (split == HELD_OUT)
 
 
 def _draw_tf(rng: np.random.Generator, outside: float) -> float:
@@ -250,11 +246,9 @@ def mission_and_situation(base: Scenario, kind: str, seed: int, *, split: str | 
     net_name = base.network.name
     if kind == "random" or robots < 2:
         factor = float(rng.choice(tf))
-        for _ in range(10_000):
-            team = random_team(base, robots, factor, rng)
-            if all(_pairs_ok(base, split, holdout, r.origin, r.destination) for r in team):
-                return base.with_robots(team, name=f"{net_name}_random_tf{factor:g}_s{seed}"), None
-        raise ValueError(f"no {split} random team on {net_name!r}")
+        team = (random_team(base, robots, factor, rng) if split is None else
+                split_team(base, robots, factor, rng, split, holdout))
+        return base.with_robots(team, name=f"{net_name}_random_tf{factor:g}_s{seed}"), None
     (high, low), situation = find_situation(base, rng, split=split, holdout=holdout)
     overrides = {situation.edge: situation.p}
     if kind == "mirror":
