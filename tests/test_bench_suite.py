@@ -195,3 +195,23 @@ def test_screened_policies_run_a_prefix_of_the_episodes():
     assert episodes == {"let": 40, "rollout": 20}
     long, short = np.arange(40.0), np.arange(20.0)
     assert paired({"c": long}, {"c": short}).episodes == 20  # paired on the common episodes
+
+
+def test_sizes_are_per_network_and_rollout_skips_costly_team_cases():
+    config = SuiteConfig(networks=("SiouxFalls", "Winnipeg"), policies=("let", "rollout"),
+                         illustrative_episodes=0, ablations="/nonexistent")
+    cells = suite_cells(config)
+    teams = {n: {c.case for c in cells if c.case.network == n and c.case.kind == TEAM}
+             for n in config.networks}
+    assert len(teams["SiouxFalls"]) == 3 * config.size("SiouxFalls").cases
+    assert len(teams["Winnipeg"]) == 3 * config.size("Winnipeg").cases
+    assert config.size("SiouxFalls").cases > config.size("Winnipeg").cases
+    rollout = [c for c in cells if c.policy == "rollout"]
+    assert {c.case.network for c in rollout if c.case.kind == TEAM} == {"SiouxFalls"}
+    assert any(c.case.network == "Winnipeg" and c.case.kind != TEAM for c in rollout)
+    assert all(c.spec.options == {"samples": 8, "scouts": 1} for c in rollout)
+    # --cases N overrides every network's default
+    override = suite_cells(SuiteConfig(networks=("SiouxFalls", "Winnipeg"), cases=2,
+                                       policies=("let",), illustrative_episodes=0,
+                                       ablations="/nonexistent", scouts=0, mirrors=0))
+    assert len(override) == 2 * 2 * 3

@@ -81,19 +81,22 @@ def projected_seconds(pending: list[Cell], records: list[dict]) -> tuple[dict, i
     (in this folder or another one), and how many pending cells had a measured (network,
     policy, engine) to go by.
 
-    Per (network, policy, engine): seconds to the first episode (setup) plus seconds per further
-    episode. Cells with no measured match are projected by `cell_weight` times the median
-    seconds per weight unit of the measured cells.
+    Per (network, policy, engine, case kind), else per (network, policy, engine): seconds to
+    the first episode (setup) plus seconds per further episode (a scout mission can cost a
+    planner ten times a random team). Cells with no measured match are projected by
+    `cell_weight` times the median seconds per weight unit of the measured cells.
     """
     rates: dict = {}
     for r in records:
         if r.get("status") != "ok" or r["definition"]["episodes"] < 2:
             continue
         d = r["definition"]
-        key = (d["case"]["network"], d["spec"]["name"], d["engine"])
-        setup, per, n = rates.get(key, (0.0, 0.0, 0))
         first = r.get("first_episode_s", 0.0)
-        rates[key] = (setup + first, per + (r["wall_s"] - first) / (d["episodes"] - 1), n + 1)
+        per_episode = (r["wall_s"] - first) / (d["episodes"] - 1)
+        kind = (d["case"]["network"], d["spec"]["name"], d["engine"])
+        for key in (kind, (*kind, d["case"]["kind"])):
+            setup, per, n = rates.get(key, (0.0, 0.0, 0))
+            rates[key] = (setup + first, per + per_episode, n + 1)
     per_weight = []
     for r in records:
         if r.get("status") == "ok" and r.get("wall_s"):
@@ -108,6 +111,7 @@ def projected_seconds(pending: list[Cell], records: list[dict]) -> tuple[dict, i
         if cell.unavailable:
             continue
         key = (cell.case.network, cell.spec.name, cell.engine)
+        key = (*key, cell.case.kind) if (*key, cell.case.kind) in rates else key
         where = (cell.case.network, cell.policy)
         if key in rates:
             setup, per, n = rates[key]

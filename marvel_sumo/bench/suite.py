@@ -1,8 +1,11 @@
 """The paper-scale comparison as a list of cells: networks × cases × policies (+ optional parts).
 
 `SuiteConfig` is the whole configuration (its fields document themselves); `suite_cells` turns
-it into cells. The default sizes aim at a 95 % half-width ≤ 0.01 for the paired difference
-MARVEL − best baseline per network × tf (see `DEFAULT_CASES`, `DEFAULT_EPISODES`); the report
+it into cells. The default sizes are per network (`SIZES`): on SiouxFalls they aim at a 95 %
+half-width ≤ 0.01 for the paired difference MARVEL − best baseline per tf (80 teams × 50
+episodes, from the variance measured on 8 SiouxFalls teams); on the larger networks they are
+what fits the whole default suite into about 90 minutes on a 2-core machine with 2 workers,
+from cell timings measured there (a probe run of one case per network and kind). The report
 prints the half-width each run achieved.
 """
 
@@ -11,7 +14,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-from marvel_sumo.bench.cases import (MIRROR, TF_VALUES, Case, illustrative_cases,
+from marvel_sumo.bench.cases import (MIRROR, TEAM, TF_VALUES, Case, illustrative_cases,
                                      scout_cases, team_cases)
 from marvel_sumo.bench.cells import GRAPH, SUMO, Cell, file_digest
 from marvel_sumo.errors import MarvelError
@@ -26,16 +29,37 @@ MARVEL = "marvel"
 ALL_POLICIES = (*BASELINES, *EXPERTS, MARVEL, CLAIRVOYANT)
 LEARNED = ("marvel",)
 
-DEFAULT_CASES = 80      # team cases per network and tf
 DEFAULT_EPISODES = 50   # episodes per cell
 DEFAULT_SCREEN = 25     # episodes per cell of a screened policy
+
+
+@dataclass(frozen=True)
+class NetworkSize:
+    """How many missions of each kind a network gets by default."""
+
+    cases: int    # 2-robot team cases per tf
+    scouts: int   # scout missions
+    mirrors: int  # mirror missions (scouting does not pay)
+
+
+#: Default sizes per network. A Winnipeg team case costs ~55 s of one core for all methods
+#: (MARVEL's embedding fit, PQL's tables, HOP's scenarios), a SiouxFalls one ~5 s.
+SIZES = {"SiouxFalls": NetworkSize(80, 12, 6), "Anaheim": NetworkSize(60, 12, 6),
+         "Berlin-Friedrichshain": NetworkSize(40, 12, 6), "Winnipeg": NetworkSize(12, 4, 2)}
+OTHER_SIZE = NetworkSize(20, 6, 3)
 #: Policies run on the first `DEFAULT_SCREEN` episodes only (a share `DEFAULT_SCREEN` /
 #: `DEFAULT_EPISODES` of the illustrative ones): on SiouxFalls they trail the leaders or
 #: (rollout, a teacher) cost the most. Their paired differences use the common
 #: episodes (episode seeds are a prefix: episode k is the same in a 50- and a 200-episode cell).
 SCREENED = ("pi_tau", "fma", "dot-path", "pql", "rao", "ddp", "rollout")
-DEFAULT_SCOUTS = 12     # scout missions per network
-DEFAULT_MIRRORS = 6     # mirror missions (where scouting does not pay) per network
+#: Options the suite runs a policy with. `rollout` runs as the larger networks' training
+#: teacher (8 sampled worlds, one scout continuation) rather than its 32-world default, which
+#: costs ~20 s per Winnipeg scout-mission episode.
+POLICY_OPTIONS = {"rollout": {"samples": 8, "scouts": 1}}
+#: `rollout` (a teacher, not a baseline) runs team cases only on these networks; elsewhere it
+#: runs the scout and mirror missions (on Berlin-Friedrichshain's teams it wanders to the step
+#: limit, ~50 s per episode).
+ROLLOUT_TEAM_NETWORKS = ("SiouxFalls", "Anaheim")
 ABLATIONS = Path(__file__).resolve().parents[2] / "policy" / "ablations"
 
 
@@ -45,13 +69,15 @@ class SuiteConfig:
 
     Args:
         networks: the TNTP networks (paper: SiouxFalls, Berlin-Friedrichshain, Anaheim, Winnipeg).
-        cases: 2-robot team cases per network and tf.
+        cases: 2-robot team cases per network and tf (None: the network's `SIZES` entry; so
+            for ``scouts`` and ``mirrors``).
         episodes: episodes per cell (every policy of a case on the same episode seeds).
         screened: policies that run only the first ``screen_episodes`` episodes of a case.
         screen_episodes: their episodes per cell.
         scouts: scout missions per network (none where the generator is missing).
         mirrors: mirror missions per network (a robot should not detour).
         policies: the methods.
+        rollout_teams: networks on which `rollout` also runs the team cases.
         tfs: robot A's budget factors.
         seed: the suite seed the teams and missions are drawn from.
         illustrative_episodes: episodes per illustrative cell (0: leave them out).
@@ -62,13 +88,14 @@ class SuiteConfig:
     """
 
     networks: tuple[str, ...] = PAPER_NETWORKS
-    cases: int = DEFAULT_CASES
+    cases: int | None = None
     episodes: int = DEFAULT_EPISODES
     screened: tuple[str, ...] = SCREENED
     screen_episodes: int = DEFAULT_SCREEN
-    scouts: int = DEFAULT_SCOUTS
-    mirrors: int = DEFAULT_MIRRORS
+    scouts: int | None = None
+    mirrors: int | None = None
     policies: tuple[str, ...] = ALL_POLICIES
+    rollout_teams: tuple[str, ...] = ROLLOUT_TEAM_NETWORKS
     tfs: tuple[float, ...] = TF_VALUES
     seed: int = 0
     illustrative_episodes: int = 4000
@@ -87,6 +114,13 @@ class SuiteConfig:
                            scouts=1, mirrors=1,
                            illustrative_episodes=200, sumo_cases=1, sumo_episodes=2), **changes)
 
+    def size(self, network: str) -> NetworkSize:
+        """The network's numbers of team cases per tf, scout and mirror missions."""
+        default = SIZES.get(network, OTHER_SIZE)
+        pick = lambda given, fallback: fallback if given is None else given  # noqa: E731
+        return NetworkSize(pick(self.cases, default.cases), pick(self.scouts, default.scouts),
+                           pick(self.mirrors, default.mirrors))
+
     def episodes_of(self, policy: str, episodes: int | None = None) -> int:
         """Episodes of ``policy``'s cells in cases of ``episodes`` (default: the team cases)."""
         episodes = self.episodes if episodes is None else episodes
@@ -102,11 +136,12 @@ def suite_cells(config: SuiteConfig) -> list[Cell]:
     """Every cell of the suite, in a stable order."""
     cells: list[Cell] = []
     for network in config.networks:
-        cases = team_cases(network, config.cases, config.seed, config.tfs)
-        cases += scout_cases(network, config.scouts, config.seed)
-        cases += scout_cases(network, config.mirrors, config.seed, MIRROR)
+        size = config.size(network)
+        cases = team_cases(network, size.cases, config.seed, config.tfs)
+        cases += scout_cases(network, size.scouts, config.seed)
+        cases += scout_cases(network, size.mirrors, config.seed, MIRROR)
         cells += [_cell(case, name, config.episodes_of(name)) for case in cases
-                  for name in config.policies]
+                  for name in config.policies if _runs(config, name, case)]
         cells += _ablation_cells(config, network, cases)
     if config.illustrative_episodes > 0:
         cells += [_cell(case, name, config.episodes_of(name, config.illustrative_episodes))
@@ -116,11 +151,17 @@ def suite_cells(config: SuiteConfig) -> list[Cell]:
     return cells
 
 
+def _runs(config: SuiteConfig, name: str, case: Case) -> bool:
+    """Whether policy ``name`` runs on ``case`` (`rollout` skips most networks' team cases)."""
+    return name != "rollout" or case.kind != TEAM or case.network in config.rollout_teams
+
+
 def _cell(case: Case, name: str, episodes: int, engine: str = GRAPH, engine_options=(),
           label: str | None = None, checkpoint: Path | None = None) -> Cell:
     label = label or name
     if name not in LEARNED:
-        return Cell(case, label, PolicySpec(name), episodes, engine, engine_options)
+        spec = PolicySpec(name, dict(POLICY_OPTIONS.get(name, {})))
+        return Cell(case, label, spec, episodes, engine, engine_options)
     if checkpoint is None:
         try:
             checkpoint = _shipped(case)
@@ -159,7 +200,7 @@ def _sumo_cells(config: SuiteConfig) -> list[Cell]:
     cells = []
     for network in config.sumo_networks:
         for case in team_cases(network, config.sumo_cases, config.seed, (1.0,)):
-            covered = (network in config.networks and case.index < config.cases
+            covered = (network in config.networks and case.index < config.size(network).cases
                        and 1.0 in config.tfs)
             for name in config.sumo_policies:
                 sumo = _cell(case, name, config.sumo_episodes, SUMO, options)

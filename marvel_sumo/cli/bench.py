@@ -32,26 +32,29 @@ def register(sub) -> None:
 
 
 def _register_suite(family) -> None:
-    from marvel_sumo.bench.suite import ALL_POLICIES, PAPER_NETWORKS, SuiteConfig
+    from marvel_sumo.bench.suite import (ALL_POLICIES, OTHER_SIZE, PAPER_NETWORKS, SIZES,
+                                        SuiteConfig)
     d = SuiteConfig()
     p = family.add_parser("suite", help="every policy on the paper's networks, resumable; writes "
                           "the cells and the report")
     p.add_argument("-o", "--output", type=Path, required=True,
                    help="the run's folder (cells/, cells.csv; resumes from what is there)")
     p.add_argument("--networks", nargs="+", default=list(PAPER_NETWORKS))
-    p.add_argument("--cases", type=_WHOLE, default=d.cases, help=f"team cases per network and tf "
-                   f"(default {d.cases})")
+    sizes = "; ".join(f"{n} {z.cases}/{z.scouts}/{z.mirrors}" for n, z in SIZES.items())
+    p.add_argument("--cases", type=_WHOLE, default=None, help="team cases per tf on every "
+                   f"network (default per network, cases/scouts/mirrors: {sizes}; "
+                   f"others {OTHER_SIZE.cases}/{OTHER_SIZE.scouts}/{OTHER_SIZE.mirrors})")
     p.add_argument("--episodes", type=validate.count, default=d.episodes,
                    help=f"episodes per cell (default {d.episodes})")
     p.add_argument("--screened", nargs="*", default=list(d.screened),
                    help=f"policies run on fewer episodes (default {' '.join(d.screened)})")
     p.add_argument("--screen-episodes", type=validate.count, default=d.screen_episodes,
                    help=f"episodes per cell of a screened policy (default {d.screen_episodes})")
-    p.add_argument("--scouts", type=_WHOLE, default=d.scouts,
-                   help=f"scout missions per network (default {d.scouts})")
-    p.add_argument("--mirrors", type=_WHOLE, default=d.mirrors,
-                   help=f"mirror missions (scouting does not pay) per network "
-                   f"(default {d.mirrors})")
+    p.add_argument("--scouts", type=_WHOLE, default=None,
+                   help="scout missions on every network (default per network)")
+    p.add_argument("--mirrors", type=_WHOLE, default=None,
+                   help="mirror missions (scouting does not pay) on every network (default per "
+                   "network)")
     p.add_argument("--illustrative-episodes", type=_WHOLE, default=d.illustrative_episodes)
     p.add_argument("--policies", nargs="+", default=list(ALL_POLICIES))
     p.add_argument("--tf", type=validate.positive, nargs="+", default=list(d.tfs),
@@ -86,7 +89,7 @@ def run_suite(args) -> int:
     from marvel_sumo.bench.runner import run_cells
     from marvel_sumo.bench.store import CellStore
     from marvel_sumo.bench.suite import SuiteConfig, prepare_sumo, suite_cells
-    if args.workers < 1 or args.episodes < 1 or args.cases < 0:
+    if args.workers < 1 or args.episodes < 1 or (args.cases or 0) < 0:
         raise MarvelError("--workers and --episodes must be at least 1, --cases at least 0")
     from marvel_sumo.policies.base import available
     unknown = sorted(set(args.policies) - set(available()))
