@@ -315,26 +315,35 @@ def _illustrative_section(results: Results) -> str:
 
 
 def _ablation_section(results: Results, folder: str) -> str:
+    """(d): each variant against full MARVEL trained the same way (``<Network>_marvel.pt`` in
+    the ablation folder) where there is one, else against the shipped policy."""
     rows = []
     for network in sorted(results.team):
         variants = sorted(m for m in results.team[network].get(1.0, {}) if m.startswith(
             f"{MARVEL}:"))
         if not variants:
             continue
-        full = results.team_scores(network, 1.0, MARVEL)
-        for label in [MARVEL, *variants]:
+        same = f"{MARVEL}:{MARVEL}"
+        reference = same if same in variants else MARVEL
+        full = results.team_scores(network, 1.0, reference)
+        labels = [MARVEL] + ([same] if same in variants else []) + [
+            v for v in variants if v != same]
+        for label in labels:
             scores = results.team_scores(network, 1.0, label)
             variant = label.partition(":")[2] or MARVEL
-            if variant == MARVEL and label != MARVEL:
-                continue
-            diff = "–" if label == MARVEL or not full else _fmt(paired(scores, full), True)
-            rows.append(f"| {network} | {variant} | {_fmt(estimate(list(scores.values())))} | "
-                        f"{diff} | {PAPER_ABLATIONS.get(variant, '–')} |")
+            name = ("marvel (shipped)" if label == MARVEL and reference != MARVEL else
+                    "marvel (same training)" if label == same else variant)
+            diff = ("–" if label == reference or not full else
+                    _fmt(paired(scores, full), True))
+            paper = "–" if name == "marvel (shipped)" else PAPER_ABLATIONS.get(variant, "–")
+            rows.append(f"| {network} | {name} | {_fmt(estimate(list(scores.values())))} | "
+                        f"{diff} | {paper} |")
     if not rows:
         return (f"Not run: no ablation checkpoints (`<Network>_<variant>.pt`) in `{folder}`. "
                 "Train them with `python tools/bench_marvel.py ablations --out "
                 f"{folder}` and rerun the suite (finished cells are kept).")
-    head = ["| network | variant (tf 1.0) | team SOTA | − full MARVEL (paired) | paper Table I |",
+    head = ["| network | variant (tf 1.0) | team SOTA | − full MARVEL, same training (paired) | "
+            "paper Table I |",
             "|---|---|---|---|---|"]
     return "\n".join(head + rows)
 
