@@ -45,7 +45,7 @@ class NetworkSize:
 #: Default sizes per network. A Winnipeg team case costs ~55 s of one core for all methods
 #: (MARVEL's embedding fit, PQL's tables, HOP's scenarios), a SiouxFalls one ~5 s.
 SIZES = {"SiouxFalls": NetworkSize(80, 12, 6), "Anaheim": NetworkSize(60, 12, 6),
-         "Berlin-Friedrichshain": NetworkSize(40, 12, 6), "Winnipeg": NetworkSize(12, 4, 2)}
+         "Berlin-Friedrichshain": NetworkSize(30, 12, 6), "Winnipeg": NetworkSize(12, 4, 2)}
 OTHER_SIZE = NetworkSize(20, 6, 3)
 #: Policies run on the first `DEFAULT_SCREEN` episodes only (a share `DEFAULT_SCREEN` /
 #: `DEFAULT_EPISODES` of the illustrative ones): on SiouxFalls they trail the leaders or
