@@ -111,31 +111,70 @@ def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
         to_u = np.flatnonzero(u_row[head] >= 0)  # links whose head decides among unknown links
         u_width = len(u_groups) * width
     decay = (1.0 - alpha) ** np.arange(block - 1, -1, -1)
+    # every block's draws in the generator's order (costs, then closures), costs at once
+    u_cost = np.empty((iterations, len(edges)))
+    is_open = np.empty((iterations, len(edges)), dtype=bool) if uncertain else None
+    for first in range(0, iterations, block):
+        last = min(first + block, iterations)
+        rng.random(out=u_cost[first:last])
+        if uncertain:
+            is_open[first:last] = rng.random((last - first, len(edges))) < p_links[None, :]
+    all_bins = np.rint(scenario.travel_time.quantile(mu[None, :], sigma[None, :], u_cost)
+                       / grid.delta).astype(np.int64)
+    del u_cost
+    head_base = head * width
     done = 0
     while done < iterations:
         b = min(block, iterations - done)
-        cost = scenario.travel_time.quantile(mu[None, :], sigma[None, :],
-                                             rng.random((b, len(edges))))
-        bins = np.rint(cost / grid.delta).astype(np.int64)
-        column = np.maximum(r[None, None, :] - bins[:, :, None] + 1, 0)
+        bins = all_bins[done:done + b]
         value = np.zeros((len(nodes), width))
         value[tail_rows, 1:] = np.maximum.reduceat(
             q if p_links is None else np.where(p_links[:, None] > 0, q, 0.0), starts, axis=0)
         value[goal, 1:] = 1.0
-        target = value.ravel()[head[None, :, None] * width + column]
+        weights = alpha * decay[-b:]
+        flat_value = value.ravel()
+        # Σ_i w_i·value[head, r − bins_i + 1] grouped by bin (`_binned_backup`)
+        target = _binned_backup(flat_value, head_base, bins, weights, horizon)
         if uncertain:
             # one closure draw per iteration: at a head with unknown out-links the max runs
             # over the links open in that draw only
-            is_open = (rng.random((b, len(edges))) < p_links[None, :])[:, slot] & in_group
+            opened = is_open[done:done + b][:, slot] & in_group
             u_value = np.zeros((b, len(u_groups), width))
-            u_value[:, :, 1:] = np.where(is_open[..., None], q[slot][None], 0.0).max(axis=2)
+            u_value[:, :, 1:] = np.where(opened[..., None], q[slot][None], 0.0).max(axis=2)
             sample = np.arange(b)[:, None, None] * u_width
-            target[:, to_u, :] = u_value.ravel()[
-                sample + u_row[head[to_u]][None, :, None] * width + column[:, to_u, :]]
-        weights = alpha * decay[-b:]
-        q = (1.0 - alpha) ** b * q + np.tensordot(weights, target, axes=(0, 0))
+            column = np.maximum(r[None, None, :] - bins[:, to_u, None] + 1, 0)
+            target[to_u, :] = np.tensordot(weights, u_value.ravel()[
+                sample + u_row[head[to_u]][None, :, None] * width + column], axes=(0, 0))
+        q = (1.0 - alpha) ** b * q + target
         done += b
     return QTable(edges, q, {int(e): i for i, e in enumerate(edges)})
+
+
+def _binned_backup(flat_value: np.ndarray, head_base: np.ndarray, bins: np.ndarray,
+                   weights: np.ndarray, horizon: int) -> np.ndarray:
+    """Σ_i weights[i]·V[head_e, r − bins[i, e] + 1] for every link e and r = 0..horizon.
+
+    ``V`` is ``flat_value`` viewed as rows of width horizon + 2 (column 0 is "late", 0), the
+    rows at ``head_base``. A block's samples fall in few distinct bins per link, so the sum is
+    taken over each link's weighted bin histogram H[e, k] = Σ_{i: bins[i, e] = k} weights[i]
+    (the same terms as the per-sample sum, grouped); bins past the horizon are late and drop.
+    """
+    n = bins.shape[1]
+    width = horizon + 2
+    key = np.arange(n)[None, :] * width + np.minimum(bins, horizon + 1)
+    hist = np.bincount(key.ravel(), np.repeat(weights, n), minlength=n * width)
+    hist = hist.reshape(n, width)[:, :horizon + 1]
+    entry = np.flatnonzero(hist)
+    out = np.zeros((n, horizon + 1))
+    if not len(entry):
+        return out
+    link, k = np.divmod(entry, horizon + 1)
+    r = np.arange(horizon + 1)
+    column = np.maximum(r[None, :] - k[:, None] + 1, 0)
+    terms = hist.ravel()[entry][:, None] * flat_value[head_base[link][:, None] + column]
+    first = np.flatnonzero(np.r_[True, link[1:] != link[:-1]])
+    out[link[first]] = np.add.reduceat(terms, first, axis=0)
+    return out
 
 
 def _warm_start(scenario: Scenario, grid: TimeGrid, edges: np.ndarray, distance: np.ndarray,
