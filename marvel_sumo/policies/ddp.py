@@ -90,29 +90,28 @@ def solve_lists(scenario: Scenario, destination: int, knowledge: Knowledge, dist
     tails = net.tail[edges]
     order = None
     rounds, converged = 0, False
+    head, link_c1 = net.head[edges], c1[edges]
+    link_var = c2[edges] - link_c1 ** 2
     for rounds in range(1, max_it + 1):
-        head = net.head[edges]
-        var = np.maximum(c2[edges] - c1[edges] ** 2 + second[head] - mean[head] ** 2, 0.0)
-        score = c1[edges] + mean[head] + zeta * np.sqrt(var)
+        var = np.maximum(link_var + second[head] - mean[head] ** 2, 0.0)
+        score = link_c1 + mean[head] + zeta * np.sqrt(var)
         new_order = np.lexsort((edges, score, tails))
         same_lists = order is not None and np.array_equal(new_order, order)
         order = new_order
-        e, t = edges[order], tails[order]
-        first = np.r_[True, t[1:] != t[:-1]] if len(e) else np.zeros(0, dtype=bool)
-        group_start = np.maximum.accumulate(np.where(first, np.arange(len(e)), 0))
-        closed_before = _grouped_exclusive_cumprod(1.0 - p[e], group_start)
-        w = p[e] * closed_before
-        h = net.head[e]
+        if not same_lists:  # the list weights depend on the order only: kept while it holds
+            e, t = edges[order], tails[order]
+            first = np.r_[True, t[1:] != t[:-1]] if len(e) else np.zeros(0, dtype=bool)
+            group_start = np.maximum.accumulate(np.where(first, np.arange(len(e)), 0))
+            w = p[e] * _grouped_exclusive_cumprod(1.0 - p[e], group_start)
+            h = net.head[e]
+            nodes, starts = t[first], np.flatnonzero(first)
+            none_open = np.multiply.reduceat(1.0 - p[e], starts) if len(e) else np.zeros(0)
+            c1e, c2e = c1[e], c2[e]
         new_mean = np.full(net.num_nodes, penalty)
         new_second = np.full(net.num_nodes, penalty ** 2)
-        nodes = t[first]
-        none_open = np.multiply.reduceat(1.0 - p[e], np.flatnonzero(first)) if len(e) else \
-            np.zeros(0)
-        new_mean[nodes] = np.add.reduceat(w * (c1[e] + mean[h]), np.flatnonzero(first)) + \
-            none_open * penalty
+        new_mean[nodes] = np.add.reduceat(w * (c1e + mean[h]), starts) + none_open * penalty
         new_second[nodes] = np.add.reduceat(
-            w * (c2[e] + 2 * c1[e] * mean[h] + second[h]), np.flatnonzero(first)) + \
-            none_open * penalty ** 2
+            w * (c2e + 2 * c1e * mean[h] + second[h]), starts) + none_open * penalty ** 2
         new_mean[destination] = new_second[destination] = 0.0
         change = float(np.abs(new_mean - mean).max())
         mean, second = new_mean, new_second
