@@ -21,7 +21,8 @@ Layers are filled in increasing r (DOT's decreasing order of elapsed time); a la
 over the flat (edge, bin) entries plus a grouped max, so a table costs O(nnz·L) time and O(|V|·L)
 memory. Links with zero-bin mass (costs under δ/2) couple a layer to itself; the layer is then
 iterated to its least fixed point. Edges that cannot reach D within L bins even at their cost
-floor are pruned first.
+floor are pruned first. With numba installed (the ``fast`` extra) the layer loop runs compiled
+(:mod:`marvel_sumo.policies.sota_sweep`, the same operations in the same order: identical tables).
 
 The known graph: the zone rule (no path through a zone), blocked (known-closed) edges removed;
 unknown uncertain edges are open (p-blind) or open with p_e (p-aware).
@@ -29,6 +30,7 @@ unknown uncertain edges are open (p-blind) or open with p_e (p-aware).
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -79,11 +81,12 @@ class SotaTable:
 
 def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon: int,
                blocked: np.ndarray | None = None, origins: tuple[int, ...] = (),
-               p: np.ndarray | None = None) -> SotaTable:
+               p: np.ndarray | None = None, compiled: bool = True) -> SotaTable:
     """Fill J[·, 0..horizon] for ``destination`` with ``blocked`` edges removed.
 
     ``p`` (per edge, the probability it is open when its tail is reached; None: p-blind) turns
-    the max over out-edges into the expected max of the module docstring.
+    the max over out-edges into the expected max of the module docstring. ``compiled``: run the
+    layer loop with `sota_sweep` when numba is installed (identical tables, much faster).
 
     With ``origins`` (the robots heading to D start there), only the states a robot can occupy
     are solved: node i at r bins left needs r ≤ horizon − ⌊Σ floor·μ/δ⌋ from the nearest origin,
@@ -122,6 +125,33 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
     node_value = _ExpectedMax(starts, n, None if p is None else p[edges])
     # the expected max converges geometrically around zero-bin cycles: stop at float32 precision
     tolerance = _FIXPOINT_TOL if p is None else _AWARE_FIXPOINT_TOL
+    if compiled and _compiled_sweep() is not None:
+        used = node_value.sweep(flat, horizon, n, n_nodes, tolerance, later, same, nodes_at, group)
+    else:
+        _sweep(flat, horizon, n, n_nodes, tolerance, later, same, nodes_at, group, node_value,
+               used)
+    used_mask = np.zeros(net.num_edges, dtype=bool)
+    used_mask[edges[used]] = True
+    value = flat.reshape(n_nodes, width)[:, pad:].astype(np.float32)  # halves the cache
+    return SotaTable(destination=destination, value=value, used=used_mask, kept=keep)
+
+
+@functools.cache
+def _compiled_sweep():
+    """`sota_sweep.sweep` (imported on first use: numba is slow to import), or None without
+    numba."""
+    try:
+        from marvel_sumo.policies.sota_sweep import sweep
+    except ImportError:
+        return None
+    return sweep
+
+
+def _sweep(flat: np.ndarray, horizon: int, n: int, n_nodes: int, tolerance: float,
+           later: "_Entries", same: "_Entries", nodes_at: np.ndarray, group: np.ndarray,
+           node_value: "_ExpectedMax", used: np.ndarray) -> None:
+    """Layers r = 0..horizon in increasing r, in place on ``flat`` and ``used`` (numpy form;
+    `sota_sweep.sweep` is the same loop compiled)."""
     for r in range(horizon + 1 if n else 0):
         total = later.backup(flat, r, n)
         if total is None and not same.count(r):
@@ -139,10 +169,6 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
                 break
         flat[nodes_at + r] = best
         used |= (with_same >= best[group] - 1e-12) & (best[group] > 0)
-    used_mask = np.zeros(net.num_edges, dtype=bool)
-    used_mask[edges[used]] = True
-    value = flat.reshape(n_nodes, width)[:, pad:].astype(np.float32)  # halves the cache
-    return SotaTable(destination=destination, value=value, used=used_mask, kept=keep)
 
 
 def solve_window(scenario: Scenario, costs: BinnedCosts, destination: int, horizon: int,
@@ -186,6 +212,24 @@ class _ExpectedMax:
         self.p = np.where(valid, p[self.index], 0.0)
         self.valid = valid
         self.row_offset = (np.arange(len(self.groups)) * width)[:, None]
+
+    def sweep(self, flat: np.ndarray, horizon: int, n: int, n_nodes: int, tolerance: float,
+              later: "_Entries", same: "_Entries", nodes_at: np.ndarray, group: np.ndarray
+              ) -> np.ndarray:
+        """`sota_sweep.sweep` with this rule's arrays (the compiled layer loop)."""
+        if len(self.groups):
+            index, valid, p = self.index, self.valid, self.p
+        else:
+            index = np.zeros((0, 1), dtype=np.int64)
+            valid, p = np.zeros((0, 1), dtype=bool), np.zeros((0, 1))
+        ints = [np.ascontiguousarray(a, dtype=np.int64) for a in (
+            later.active_from, later.base, later.position, same.active_from, same.base,
+            same.position, self.starts, nodes_at, group, self.groups, index)]
+        reals = [np.ascontiguousarray(a, dtype=np.float64) for a in (later.q, same.q, p)]
+        return _compiled_sweep()(
+            flat, int(horizon), int(n), int(n_nodes), float(tolerance), ints[0], ints[1],
+            reals[0], ints[2], ints[3], ints[4], reals[1], ints[5], ints[6], ints[7], ints[8],
+            ints[9], ints[10], np.ascontiguousarray(valid, dtype=np.bool_), reals[2])
 
     def __call__(self, values: np.ndarray) -> np.ndarray:
         best = np.maximum.reduceat(values, self.starts)
