@@ -46,83 +46,122 @@ def _pairwise_sum(a, n):  # pragma: no cover - compiled
 
 
 @njit(cache=True)
-def _node_value(values, starts, n, groups, index, valid, p, out, v, order, term):  # pragma: no cover
-    """`sota_table._ExpectedMax.__call__` into ``out``."""
-    count = len(starts)
-    for g in range(count):
-        end = starts[g + 1] if g + 1 < count else n
-        best = values[starts[g]]
-        for i in range(starts[g] + 1, end):
-            if values[i] > best:
-                best = values[i]
-        out[g] = best
+def _values(values, todo, k, starts, uncertain_row, index, valid, p, out, v, order,
+            term):  # pragma: no cover - compiled
+    """`sota_table._ExpectedMax` of the groups ``todo[:k]`` into ``out``: a group's max, or
+    the expected best open edge where it holds an uncertain edge (padded row
+    ``uncertain_row[g]``), in numpy's order of operations."""
     width = index.shape[1]
-    for a in range(len(groups)):
-        for c in range(width):
-            v[c] = values[index[a, c]] if valid[a, c] else -1.0
-            order[c] = c
-        for c in range(1, width):  # stable insertion sort by −v
-            o = order[c]
+    for c in range(k):
+        g = todo[c]
+        a = uncertain_row[g]
+        if a < 0:
+            best = values[starts[g]]
+            for i in range(starts[g] + 1, starts[g + 1]):
+                if values[i] > best:
+                    best = values[i]
+            out[g] = best
+            continue
+        for j in range(width):
+            v[j] = values[index[a, j]] if valid[a, j] else -1.0
+            order[j] = j
+        for j in range(1, width):  # stable insertion sort by −v
+            o = order[j]
             key = -v[o]
-            j = c - 1
-            while j >= 0 and -v[order[j]] > key:
-                order[j + 1] = order[j]
-                j -= 1
-            order[j + 1] = o
+            i = j - 1
+            while i >= 0 and -v[order[i]] > key:
+                order[i + 1] = order[i]
+                i -= 1
+            order[i + 1] = o
         before = 1.0
-        for c in range(width):
-            o = order[c]
-            pc = p[a, o]
-            vc = v[o] if v[o] > 0.0 else 0.0
-            term[c] = vc * pc * before
-            before = before * (1.0 - pc)
-        out[groups[a]] = _pairwise_sum(term, width)
+        for j in range(width):
+            o = order[j]
+            pj = p[a, o]
+            vj = v[o] if v[o] > 0.0 else 0.0
+            term[j] = vj * pj * before
+            before = before * (1.0 - pj)
+        out[g] = _pairwise_sum(term, width)
 
 
 @njit(cache=True)
 def sweep(flat, horizon, n, n_nodes, tolerance, later_from, later_base, later_q, later_pos,
           same_from, same_base, same_q, same_pos, starts, nodes_at, group, groups, index, valid,
           p):  # pragma: no cover - compiled
-    """The layer loop of `solve_sota` on ``flat`` (in place); returns ``used`` per kept edge."""
+    """The layer loop of `solve_sota` on ``flat`` (in place); returns ``used`` per kept edge.
+
+    The fixed-point rounds re-evaluate only the groups holding an active zero-bin edge: every
+    other group's edges get a backup of exactly 0 added, so its value stays node_value(total),
+    as in the numpy loop, which recomputes it."""
     used = np.zeros(n, dtype=np.bool_)
     count = len(starts)
+    starts = np.append(starts, n)  # group g holds the edges starts[g]:starts[g + 1]
+    uncertain_row = np.full(count, -1, dtype=np.int64)
+    for a in range(len(groups)):
+        uncertain_row[groups[a]] = a
     total = np.zeros(n)
     with_same = np.zeros(n)
+    extra = np.zeros(n)
     best = np.zeros(count)
     again = np.zeros(count)
+    every = np.arange(count)
     width = max(index.shape[1], 1)
     v = np.zeros(width)
     order = np.zeros(width, dtype=np.int64)
     term = np.zeros(width)
+    is_coupled = np.zeros(count, dtype=np.bool_)
+    coupled = np.zeros(count, dtype=np.int64)
+    n_coupled = 0
+    is_touched = np.zeros(n, dtype=np.bool_)
+    touched = np.zeros(n, dtype=np.int64)
+    n_touched = 0
     m_later = 0
     m_same = 0
     for r in range(horizon + 1 if n else 0):
         while m_later < len(later_from) and later_from[m_later] <= r:
             m_later += 1
         while m_same < len(same_from) and same_from[m_same] <= r:
+            e = same_pos[m_same]
+            if not is_touched[e]:
+                is_touched[e] = True
+                touched[n_touched] = e
+                n_touched += 1
+            g = group[e]
+            if not is_coupled[g]:
+                is_coupled[g] = True
+                coupled[n_coupled] = g
+                n_coupled += 1
             m_same += 1
         if m_later == 0 and m_same == 0:
             continue
         total[:] = 0.0
         for i in range(m_later):
             total[later_pos[i]] += later_q[i] * flat[later_base[i] + r]
-        _node_value(total, starts, n, groups, index, valid, p, best, v, order, term)
+        _values(total, every, count, starts, uncertain_row, index, valid, p, best, v, order, term)
         with_same[:] = total
-        for _ in range(n_nodes if m_same else 0):
-            for g in range(count):
-                flat[nodes_at[g] + r] = best[g]
-            with_same[:] = 0.0
+        for round_ in range(n_nodes if m_same else 0):
+            if round_ == 0:
+                for g in range(count):
+                    flat[nodes_at[g] + r] = best[g]
+            else:
+                for c in range(n_coupled):
+                    g = coupled[c]
+                    flat[nodes_at[g] + r] = best[g]
+            for c in range(n_touched):
+                extra[touched[c]] = 0.0
             for i in range(m_same):
-                with_same[same_pos[i]] += same_q[i] * flat[same_base[i] + r]
-            for e in range(n):
-                with_same[e] = total[e] + with_same[e]
-            _node_value(with_same, starts, n, groups, index, valid, p, again, v, order, term)
+                extra[same_pos[i]] += same_q[i] * flat[same_base[i] + r]
+            for c in range(n_touched):
+                e = touched[c]
+                with_same[e] = total[e] + extra[e]
+            _values(with_same, coupled, n_coupled, starts, uncertain_row, index, valid, p, again,
+                    v, order, term)
             change = 0.0
-            for g in range(count):
+            for c in range(n_coupled):
+                g = coupled[c]
                 d = abs(again[g] - best[g])
                 if d > change:
                     change = d
-            best[:] = again
+                best[g] = again[g]
             if change <= tolerance:
                 break
         for g in range(count):
