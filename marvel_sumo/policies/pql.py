@@ -21,6 +21,9 @@ open with its p_e (known states are p ∈ {0, 1}), and the target's max runs ove
 out-links of j only — the closures a robot meets on arrival at j. Q then estimates the expected
 best open continuation, the fixed point of p-aware DOT on the pruned links.
 
+With numba installed (the ``fast`` extra) the iterations run compiled
+(:mod:`marvel_sumo.policies.pql_learn`, the same operations in the same order: identical Q).
+
 Tables are keyed by (destination, planning node, known closures, and p-aware the revealed states
 of the table's links) and cached across episodes; a robot re-plans from its node when a closure
 on its table's links is revealed. The training generator is seeded by ``seed`` and the key, so a
@@ -29,6 +32,7 @@ table never depends on the episode.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -72,11 +76,13 @@ def pruned_links(scenario: Scenario, graph: nx.DiGraph, source: int, destination
 def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
             destination: int, source: int, closed: np.ndarray, distance: np.ndarray, k: int,
             alpha: float, iterations: int, block: int, rng: np.random.Generator,
-            p: np.ndarray | None = None, edges: np.ndarray | None = None) -> QTable:
+            p: np.ndarray | None = None, edges: np.ndarray | None = None,
+            compiled: bool = True) -> QTable:
     """Q-learning on the links of the K shortest paths from ``source`` (module docstring).
 
     ``p``: per network edge, the probability it is open when reached (None: p-blind);
-    ``edges``: the pruned links when already known (`pruned_links`).
+    ``edges``: the pruned links when already known (`pruned_links`); ``compiled``: run the
+    iterations with `pql_learn` when numba is installed (identical tables, much faster).
     """
     net = scenario.network
     if edges is None:
@@ -91,9 +97,7 @@ def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
     starts = np.flatnonzero(np.r_[True, tails[1:] != tails[:-1]])
     tail_rows = np.array([local[int(v)] for v in tails[starts]])
     goal = local[destination]
-    width = horizon + 2  # column 0 is "late" (r < 0), column r + 1 is r bins left
-    r = np.arange(horizon + 1)
-    q = _warm_start(scenario, grid, edges, distance, closed, destination, r)
+    q = _warm_start(scenario, grid, edges, distance, closed, destination, np.arange(horizon + 1))
     mu, sigma = scenario.mu[edges], scenario.sigma[edges]
     p_links = None if p is None else p[edges]
     uncertain = p_links is not None and bool(((p_links > 0) & (p_links < 1)).any())
@@ -109,7 +113,6 @@ def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
         u_row = np.full(len(nodes), -1)
         u_row[tail_rows[u_groups]] = np.arange(len(u_groups))
         to_u = np.flatnonzero(u_row[head] >= 0)  # links whose head decides among unknown links
-        u_width = len(u_groups) * width
     decay = (1.0 - alpha) ** np.arange(block - 1, -1, -1)
     # every block's draws in the generator's order (costs, then closures), costs at once
     u_cost = np.empty((iterations, len(edges)))
@@ -122,32 +125,68 @@ def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
     all_bins = np.rint(scenario.travel_time.quantile(mu[None, :], sigma[None, :], u_cost)
                        / grid.delta).astype(np.int64)
     del u_cost
+    p_open = np.ones(len(edges), dtype=bool) if p_links is None else p_links > 0
+    if not uncertain:
+        is_open = np.zeros((0, len(edges)), dtype=bool)
+        slot = in_group = np.zeros((0, 1), dtype=np.int64)
+        u_row, to_u = np.full(len(nodes), -1), np.zeros(0, dtype=np.int64)
+    learn = _compiled_learn() if compiled else None
+    q = (learn or _learn)(q, all_bins, is_open, alpha * decay, (1.0 - alpha) ** block,
+                          (1.0 - alpha) ** (iterations - block * ((iterations - 1) // block)),
+                          head, tail_rows, starts, goal, p_open, slot, in_group.astype(bool),
+                          u_row, to_u, len(nodes), horizon)
+    return QTable(edges, q, {int(e): i for i, e in enumerate(edges)})
+
+
+def _learn(q: np.ndarray, all_bins: np.ndarray, is_open: np.ndarray, decay: np.ndarray,
+           scale: float, last_scale: float, head: np.ndarray, tail_rows: np.ndarray,
+           starts: np.ndarray, goal: int, p_open: np.ndarray, slot: np.ndarray,
+           in_group: np.ndarray, u_row: np.ndarray, to_u: np.ndarray, n_nodes: int,
+           horizon: int) -> np.ndarray:
+    """The block iterations of `train_q` (numpy form; `pql_learn.learn` is the same loop
+    compiled). ``decay`` = α·(1 − α)^(block−1..0); ``scale`` = (1 − α)^block (``last_scale``
+    for the last block); ``is_open`` has no rows when no link is uncertain."""
+    iterations, block = len(all_bins), len(decay)
+    width = horizon + 2  # column 0 is "late" (r < 0), column r + 1 is r bins left
+    r = np.arange(horizon + 1)
+    uncertain = len(is_open) > 0
+    u_width = len(slot) * width
     head_base = head * width
     done = 0
     while done < iterations:
         b = min(block, iterations - done)
         bins = all_bins[done:done + b]
-        value = np.zeros((len(nodes), width))
-        value[tail_rows, 1:] = np.maximum.reduceat(
-            q if p_links is None else np.where(p_links[:, None] > 0, q, 0.0), starts, axis=0)
+        value = np.zeros((n_nodes, width))
+        value[tail_rows, 1:] = np.maximum.reduceat(np.where(p_open[:, None], q, 0.0), starts,
+                                                   axis=0)
         value[goal, 1:] = 1.0
-        weights = alpha * decay[-b:]
-        flat_value = value.ravel()
+        weights = decay[-b:]
         # Σ_i w_i·value[head, r − bins_i + 1] grouped by bin (`_binned_backup`)
-        target = _binned_backup(flat_value, head_base, bins, weights, horizon)
+        target = _binned_backup(value.ravel(), head_base, bins, weights, horizon)
         if uncertain:
             # one closure draw per iteration: at a head with unknown out-links the max runs
             # over the links open in that draw only
             opened = is_open[done:done + b][:, slot] & in_group
-            u_value = np.zeros((b, len(u_groups), width))
+            u_value = np.zeros((b, len(slot), width))
             u_value[:, :, 1:] = np.where(opened[..., None], q[slot][None], 0.0).max(axis=2)
             sample = np.arange(b)[:, None, None] * u_width
             column = np.maximum(r[None, None, :] - bins[:, to_u, None] + 1, 0)
-            target[to_u, :] = np.tensordot(weights, u_value.ravel()[
-                sample + u_row[head[to_u]][None, :, None] * width + column], axes=(0, 0))
-        q = (1.0 - alpha) ** b * q + target
+            # Σ_i in sample order (a sum over axis 0 is sequential, unlike a BLAS product)
+            target[to_u, :] = (weights[:, None, None] * u_value.ravel()[
+                sample + u_row[head[to_u]][None, :, None] * width + column]).sum(axis=0)
+        q = (scale if b == block else last_scale) * q + target
         done += b
-    return QTable(edges, q, {int(e): i for i, e in enumerate(edges)})
+    return q
+
+
+@functools.cache
+def _compiled_learn():
+    """`pql_learn.learn` (imported on first use: numba is slow to import), or None."""
+    try:
+        from marvel_sumo.policies.pql_learn import learn
+    except ImportError:
+        return None
+    return learn
 
 
 def _binned_backup(flat_value: np.ndarray, head_base: np.ndarray, bins: np.ndarray,
@@ -172,8 +211,7 @@ def _binned_backup(flat_value: np.ndarray, head_base: np.ndarray, bins: np.ndarr
     r = np.arange(horizon + 1)
     column = np.maximum(r[None, :] - k[:, None] + 1, 0)
     terms = hist.ravel()[entry][:, None] * flat_value[head_base[link][:, None] + column]
-    first = np.flatnonzero(np.r_[True, link[1:] != link[:-1]])
-    out[link[first]] = np.add.reduceat(terms, first, axis=0)
+    np.add.at(out, link, terms)  # in entry order (bins ascending), as `pql_learn` adds them
     return out
 
 
