@@ -10,7 +10,8 @@ The N scenarios are drawn once per episode from the policy's own generator, seed
 revealed state only overrides the scenarios' draw for that edge, so they stay consistent with the
 knowledge. Shortest times in all N scenarios are one scipy Dijkstra on N disjoint copies of the
 reversed network (``min_only`` over the N destination copies), recomputed when the knowledge
-changes. HOP never values gathering information: it assumes it will know everything after one
+changes, for the scenarios where an edge whose state changed is tight only (`HOP._moved`: on
+a slack edge the times cannot change). HOP never values gathering information: it assumes it will know everything after one
 step.
 """
 
@@ -75,6 +76,8 @@ class HOP:
                 self._copies.copies != self.samples:
             self._copies = ScenarioCopies(scenario, self.samples)
             self._network = scenario.network
+            self._in_template = np.zeros(scenario.network.num_edges, dtype=bool)
+            self._in_template[self._copies.slot_edge] = True
         rng = np.random.default_rng([int(seed), _HOP_STREAM])
         n, edges = self.samples, scenario.network.num_edges
         self._open_draw = rng.random((n, edges)) < scenario.p[None, :]
@@ -99,12 +102,38 @@ class HOP:
             else:  # only the scenarios whose open states the reveals changed are re-solved
                 changed = np.flatnonzero((is_open != last[0]).any(axis=1))
                 found = last[1].copy()
+                changed = changed[self._moved(obs.scenario, changed, is_open, last)]
             if len(changed):
                 weight = np.where(is_open[changed], self._cost[changed], np.inf)
                 found[changed] = self._copies.distances(weight, obs.destination)
             self._last[obs.destination] = (is_open, found)
             self._distance[key] = found
         return found
+
+    def _moved(self, scenario: Scenario, rows: np.ndarray, is_open: np.ndarray,
+               last: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
+        """Per scenario of ``rows``: whether its shortest times can change. They cannot when
+        every edge whose state changed is slack there, c_e + d(head) > d(tail) (d the times
+        before): a slack edge is on no shortest path, so closing it changes nothing, and
+        opening it improves nothing (Bellman's condition still holds everywhere). Dijkstra's
+        times are minima over c_e + d(head) of the in-edges, so a re-solve would return the
+        same numbers; ties count as tight and are re-solved."""
+        if not len(rows):
+            return np.zeros(0, dtype=bool)
+        net = scenario.network
+        row, edge = np.nonzero(is_open[rows] != last[0][rows])
+        if not self._in_template[edge].all():
+            keep = self._in_template[edge]
+            row, edge = row[keep], edge[keep]
+        sample = rows[row]
+        before = last[1]
+        via = self._cost[sample, edge] + before[sample, net.head[edge]]
+        at_tail = before[sample, net.tail[edge]]
+        slack = via > at_tail + 1e-9 * np.maximum(np.abs(at_tail), 1.0)
+        slack &= np.isfinite(at_tail)
+        moved = np.zeros(len(rows), dtype=bool)
+        moved[row[~slack]] = True
+        return moved
 
     def decide(self, obs: Observation) -> int:
         choices = obs.choices
