@@ -5,7 +5,8 @@
 
 Each network gets the team `marvel-sumo scenario NETWORK` makes (2 robots, tf = 1, seed 0).
 Every method runs its episodes in one process on one core (caches warm up as in a real
-evaluation); the figures printed are measured, never projected, except the "10k s" column,
+evaluation; "first" is the first episode's ms, which pays the cold caches and, with numba, loading
+the compiled kernels); the figures printed are measured, never projected, except the "10k s" column,
 which scales the measured per-episode time to 10,000 episodes.
 """
 
@@ -69,6 +70,7 @@ def bench(scenario: Scenario, method: str, episodes: int) -> dict:
     row = {"method": method, "episodes": episodes, "wall_s": wall,
            "episode_ms": 1e3 * wall / episodes,
            "episode_p95_ms": 1e3 * float(np.percentile(episode_s, 95)),
+           "first_ms": 1e3 * episode_s[0],
            "decisions_per_episode": (len(decisions) + timed.single) / episodes,
            "choices_per_episode": len(decisions) / episodes,
            "decision_median_ms": float(np.median(decisions)) if len(decisions) else 0.0,
@@ -104,7 +106,7 @@ def main() -> None:
               f"{scenario.network.num_edges} edges, {len(scenario.uncertain_edges)} uncertain, "
               f"budgets {[round(r.budget, 2) for r in scenario.robots]}, {episodes} episodes")
         print("decisions: those with >= 2 open choices (dec/ep counts all, in brackets those)")
-        print(f"{'method':<10}{'wall s':>9}{'ep ms':>9}{'ep p95':>9}{'dec/ep':>13}"
+        print(f"{'method':<10}{'wall s':>9}{'ep ms':>9}{'first':>9}{'ep p95':>9}{'dec/ep':>13}"
               f"{'dec med':>9}{'dec p95':>9}{'10k s':>9}{'J':>8}  DOT tables")
         for method in args.methods:
             row = bench(scenario, method, episodes)
@@ -112,7 +114,7 @@ def main() -> None:
             if "dot_tables" in row:
                 extra = (f"  δ={row['dot_delta']:.4f}, {row['dot_tables']} tables, largest "
                          f"{row['dot_table_mb']:.2f} MB, cached {row['dot_cache_mb']:.1f} MB")
-            print(f"{method:<10}{row['wall_s']:>9.2f}{row['episode_ms']:>9.2f}"
+            print(f"{method:<10}{row['wall_s']:>9.2f}{row['episode_ms']:>9.2f}{row['first_ms']:>9.1f}"
                   f"{row['episode_p95_ms']:>9.2f}{row['decisions_per_episode']:>6.1f}"
                   f" ({row['choices_per_episode']:>4.1f})"
                   f"{row['decision_median_ms']:>9.3f}{row['decision_p95_ms']:>9.2f}"
