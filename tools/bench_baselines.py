@@ -114,7 +114,8 @@ def main() -> None:
             if "dot_tables" in row:
                 extra = (f"  δ={row['dot_delta']:.4f}, {row['dot_tables']} tables, largest "
                          f"{row['dot_table_mb']:.2f} MB, cached {row['dot_cache_mb']:.1f} MB")
-            print(f"{method:<10}{row['wall_s']:>9.2f}{row['episode_ms']:>9.2f}{row['first_ms']:>9.1f}"
+            print(f"{method:<10}{row['wall_s']:>9.2f}{row['episode_ms']:>9.2f}"
+                  f"{row['first_ms']:>9.1f}"
                   f"{row['episode_p95_ms']:>9.2f}{row['decisions_per_episode']:>6.1f}"
                   f" ({row['choices_per_episode']:>4.1f})"
                   f"{row['decision_median_ms']:>9.3f}{row['decision_p95_ms']:>9.2f}"

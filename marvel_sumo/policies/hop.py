@@ -11,8 +11,8 @@ revealed state only overrides the scenarios' draw for that edge, so they stay co
 knowledge. Shortest times in all N scenarios are one scipy Dijkstra on N disjoint copies of the
 reversed network (``min_only`` over the N destination copies), recomputed when the knowledge
 changes, for the scenarios where an edge whose state changed is tight only (`HOP._moved`: on
-a slack edge the times cannot change). HOP never values gathering information: it assumes it will know everything after one
-step.
+a slack edge the times cannot change). HOP never values gathering information: it assumes it
+will know everything after one step.
 """
 
 from __future__ import annotations
