@@ -36,7 +36,7 @@ weight = 1.0
 @pytest.fixture(scope="module")
 def matched(tmp_path_factory):
     return convert_network(open_network("illustrative"), tmp_path_factory.mktemp("b") / "b",
-                           options=ConvertOptions(match_free_flow=True))
+                           options=ConvertOptions(match_times="free-flow"))
 
 
 def test_calibration_feeds_a_scenario(matched, b_first, tmp_path):

@@ -3,6 +3,7 @@ calibrated scenarios, episode wall times (warm starts, workers) and co-simulatio
 
 Run (MARVEL_NETWORKS set):
   python tools/bench_sumo_traffic.py validate SiouxFalls Anaheim Berlin-Friedrichshain
+  python tools/bench_sumo_traffic.py validate SiouxFalls --match-times equilibrium
   python tools/bench_sumo_traffic.py agreement [--teams 3] [--sumo-episodes 40]
   python tools/bench_sumo_traffic.py episodes [--episodes 10]
 """
@@ -30,10 +31,11 @@ from marvel_sumo.sumo.session import Simulation, close_edges, sumo_command
 from marvel_sumo.sumo.warm import episode_options
 
 
-def _bundle(name: str, folder: Path, scale: float | None, validate: bool = True):
+def _bundle(name: str, folder: Path, scale: float | None, validate: bool = True,
+            match_times: str = "free-flow"):
     started = time.perf_counter()
     bundle = convert_network(open_network(name), folder / name, demand_scale=scale,
-                             options=ConvertOptions(match_free_flow=True, validate=validate))
+                             options=ConvertOptions(match_times=match_times, validate=validate))
     return bundle, time.perf_counter() - started
 
 
@@ -42,7 +44,8 @@ def validate(args) -> None:
           f"{'teleports':>10}{'signals':>8}{'convert s':>10}")
     with tempfile.TemporaryDirectory() as tmp:
         for name in args.networks:
-            bundle, seconds = _bundle(name, Path(tmp), args.demand_scale)
+            bundle, seconds = _bundle(name, Path(tmp), args.demand_scale,
+                                      match_times=args.match_times)
             v = bundle.document["validation"]
             print(f"{name:<24}{bundle.document['demand']['scale']:>7g}"
                   f"{bundle.document['demand']['trips']:>8}{100 * v['geh_below_5']:>7.1f}%"
@@ -124,6 +127,8 @@ def main() -> None:
     sub = parser.add_subparsers(dest="command", required=True)
     v = sub.add_parser("validate")
     v.add_argument("networks", nargs="+")
+    v.add_argument("--match-times", choices=("none", "free-flow", "equilibrium"),
+                   default="free-flow", help="link speed target (convert --match-times)")
     v.set_defaults(func=validate)
     a = sub.add_parser("agreement")
     a.add_argument("--teams", type=int, default=3)

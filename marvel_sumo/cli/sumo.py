@@ -1,7 +1,8 @@
 """`marvel-sumo convert | simulate | calibrate`: TNTP networks in SUMO (DESIGN §3).
 
 ``convert NETWORK -o DIR [--demand-scale F] [--seed S] [--lane-capacity C] [--no-signals]
-[--assignment auto|flow|none] [--match-free-flow] [--teleport S] [--validate]`` writes a bundle;
+[--assignment auto|flow|none] [--match-times free-flow|equilibrium|none] [--match-free-flow]
+[--teleport S] [--validate]`` writes a bundle;
 ``simulate SCENARIO [--policy NAME] [--episodes N] [--seed S] [--workers W] [--json] [--keep DIR]
 [--fcd DIR] [--gui] [--allow-mismatch] [--backend process|ray]`` evaluates a policy in SUMO, with the output of
 ``evaluate`` (``"engine": "sumo"``) plus a ``traffic`` block;
@@ -22,7 +23,7 @@ from marvel_sumo.network import open_network
 
 
 def register(sub) -> None:
-    from marvel_sumo.sumo.convert import TELEPORT_S, VEH_PER_LANE_HOUR
+    from marvel_sumo.sumo.convert import TELEPORT_S, TIME_TARGETS, VEH_PER_LANE_HOUR
     convert = sub.add_parser("convert", help="write a SUMO bundle (net, demand, map) of a network")
     convert.add_argument("network", help="a folder, a *_net.tntp file, or a network name")
     convert.add_argument("-o", "--output", type=Path, required=True, help="bundle folder")
@@ -39,9 +40,13 @@ def register(sub) -> None:
     convert.add_argument("--assignment", choices=("auto", "flow", "none"), default="auto",
                          help="flow: routeSampler to the _flow.tntp equilibrium; none: unrouted "
                               "trips; auto: flow where the network has a flow file")
-    convert.add_argument("--match-free-flow", action="store_true",
-                         help="set speeds so SUMO's uncongested link times equal the free-flow "
-                              "times (junction delays compensated)")
+    convert.add_argument("--match-times", choices=TIME_TARGETS, default="none",
+                         help="set speeds so SUMO's uncongested robot-type link times (junctions "
+                              "included) equal the free-flow times or the _flow.tntp "
+                              "equilibrium costs (then the congestion delay lives in the speed "
+                              "limits, not in queues); default none: length / free-flow time")
+    convert.add_argument("--match-free-flow", dest="match_times", action="store_const",
+                         const="free-flow", help="the same as --match-times free-flow")
     convert.add_argument("--teleport", type=validate.positive, default=TELEPORT_S,
                          help=f"SUMO's time-to-teleport in s (default {TELEPORT_S:g}; counted)")
     convert.add_argument("--validate", action="store_true",
@@ -107,7 +112,7 @@ def _convert(args) -> int:
                           "give --force to replace it (its calibration.json is lost)")
     network = open_network(args.network)
     options = ConvertOptions(lane_capacity=args.lane_capacity, signals=not args.no_signals,
-                             assignment=args.assignment, match_free_flow=args.match_free_flow,
+                             assignment=args.assignment, match_times=args.match_times,
                              teleport_s=args.teleport, validate=args.validate)
     bundle = convert_network(network, args.output, args.demand_scale, args.seed,
                              options=options)
@@ -125,10 +130,13 @@ def _convert(args) -> int:
     print(f"  lanes: {document['lanes_rule']}; {document['signals']} traffic lights")
     print(f"  background: {demand['trips']} trips (scale {demand['scale']:g}); assignment: "
           f"{demand.get('assignment', {}).get('method', 'none')}")
-    if document.get("free_flow_match"):
-        match = document["free_flow_match"]
-        print(f"  free-flow match: median |error| {match['median_abs_error']:.4f}, max "
-              f"{match['max_abs_error']:.4f}, {match['capped_links']} links capped")
+    if bundle.time_match:
+        match = bundle.time_match
+        print(f"  {match['target']} time match: median |error| {match['median_abs_error']:.4f}, "
+              f"max {match['max_abs_error']:.4f}, {match['capped_links']} links capped, "
+              f"{match.get('floored_links', 0)} floored")
+        if match.get("note"):
+            print(f"    ({match['note']})")
     if document.get("validation"):
         print(validation_text(document["validation"]))
     print(f"  wrote {args.output} in {time.perf_counter() - started:.1f} s")
@@ -145,7 +153,8 @@ def validation_text(v: dict) -> str:
             f"(median ratio {v['median_time_ratio']}; {mark[v['times_pass']]} the "
             f"{v['targets']['median_abs_time_error']:g} target)\n"
             f"    teleports {v['teleports']}, inserted {v['inserted']} of {v['loaded']}, "
-            f"mean time loss {v['mean_time_loss_s']} s; per link: {v['table']}")
+            f"mean time loss {v['mean_time_loss_s']} s; per link: {v['table']}"
+            + (f"\n    link speeds: {v['link_speeds']}" if v.get("link_speeds") else ""))
 
 
 def _simulate(args) -> int:

@@ -3,7 +3,7 @@
 ``bundle.json`` (written last, so its presence means the bundle is complete) holds the units
 used, the layout method, the demand options, the file names and, per TNTP link ``"u-v"``, the SUMO
 edge id, its length (m), speed (m/s), lane count and whether it is a zero-length zone connector
-given a nominal length.
+given a nominal length, and (``time_match``) how link speeds were matched to a time target.
 """
 
 from __future__ import annotations
@@ -55,13 +55,25 @@ class Bundle:
         """A digest of what makes this bundle's traffic: its network, options, demand and every
         link as built (calibrations and warm states name the bundle they were made in)."""
         keys = ("format", "network", "options", "demand", "edges", "free_flow_match")
-        digest = hashlib.sha256(json.dumps({k: self.document.get(k) for k in keys},
-                                           sort_keys=True).encode())
+        named = {k: self.document.get(k) for k in keys}
+        if "time_match" in self.document:  # absent from older bundles: their identity stays
+            named["time_match"] = self.document["time_match"]
+        digest = hashlib.sha256(json.dumps(named, sort_keys=True).encode())
         for kind in ("net", "vtypes", "routes", "trips"):  # what SUMO actually loads
             path = self.file(kind)
             if path is not None and path.exists():
                 digest.update(path.read_bytes())
         return digest.hexdigest()[:16]
+
+    @property
+    def time_match(self) -> dict | None:
+        """How link speeds were matched (``convert --match-times``): the summary with its
+        ``target`` ("free-flow" or "equilibrium"), or None. Bundles written before the option
+        had a ``free_flow_match`` summary, read here as target "free-flow"."""
+        if self.document.get("time_match"):
+            return self.document["time_match"]
+        old = self.document.get("free_flow_match")
+        return {"target": "free-flow", **old} if old else None
 
     @cached_property
     def units(self) -> Units:

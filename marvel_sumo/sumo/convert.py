@@ -6,8 +6,10 @@ SUMO is the network's wherever a link carries a lane or more at that scale. What
 
 - ``plain/net.nod.xml``, ``plain/net.edg.xml``, ``plain/zones.con.xml``: plain XML for netconvert.
   Every link keeps its TNTP length in metres (an explicit ``length`` overrides the geometry);
-  ``speed = length / free-flow time`` (or matched so SUMO's uncongested times are the free-flow
-  times, :mod:`~marvel_sumo.sumo.freeflow`). Zone connectors with zero length and time (Berlin)
+  ``speed = length / free-flow time``, or matched so SUMO's uncongested times are a target:
+  the free-flow times or the equilibrium costs (``--match-times``,
+  :mod:`~marvel_sumo.sumo.matchtimes`; with ``equilibrium`` the congestion delay is in the
+  speed limits, not in queues). Zone connectors with zero length and time (Berlin)
   get a nominal :data:`CONNECTOR_LENGTH_M` at :data:`~marvel_sumo.sumo.units.ASSUMED_SPEED_MS`.
   Every turn *through* a zone node (TNTP id below the first thru node) is deleted, so a zone is a
   pure source and sink.
@@ -65,6 +67,8 @@ DEMAND_PERIODS = 2
 #: Seconds a vehicle may wait at one place before SUMO teleports it (gridlock relief; counted).
 TELEPORT_S = 300.0
 ASSIGNMENTS = ("auto", "flow", "none")
+#: ``--match-times`` values: "none" keeps ``length / free-flow time`` speeds.
+TIME_TARGETS = ("none", "free-flow", "equilibrium")
 
 VEHICLE_TYPES = {
     # Background vehicles drive as the TNTP free-flow time assumes: at the limit, without
@@ -94,8 +98,11 @@ class ConvertOptions:
         assignment: "flow" routes the background to the ``_flow.tntp`` equilibrium
             (:mod:`~marvel_sumo.sumo.assign`), "none" leaves unrouted trips, "auto" = "flow"
             where the network has a flow file.
-        match_free_flow: set link speeds so SUMO's uncongested link times (junctions included)
-            equal the network's free-flow times (:mod:`~marvel_sumo.sumo.freeflow`).
+        match_times: set link speeds so SUMO's uncongested robot-type link times (junctions
+            included) equal a target (:mod:`~marvel_sumo.sumo.matchtimes`): "free-flow" (the
+            free-flow times), "equilibrium" (the ``_flow.tntp`` equilibrium costs; the
+            congestion delay then lives in the speed limits, not in queues) or "none"
+            (``length / free-flow time``; ``--match-free-flow`` is "free-flow").
         teleport_s: SUMO's --time-to-teleport (seconds; teleports are counted and reported).
         validate: compare the bundle's traffic with the equilibrium (:mod:`~.validate`).
     """
@@ -105,7 +112,7 @@ class ConvertOptions:
     lane_capacity: float = VEH_PER_LANE_HOUR
     signals: bool = True
     assignment: str = "auto"
-    match_free_flow: bool = False
+    match_times: str = "none"
     teleport_s: float = TELEPORT_S
     validate: bool = False
 
@@ -119,6 +126,9 @@ class ConvertOptions:
         if self.assignment not in ASSIGNMENTS:
             raise InputError(None, f"assignment must be one of {ASSIGNMENTS}, got "
                              f"{self.assignment!r}", key="assignment")
+        if self.match_times not in TIME_TARGETS:
+            raise InputError(None, f"match-times must be one of {TIME_TARGETS}, got "
+                             f"{self.match_times!r}", key="match-times")
         if self.teleport_s <= 0:
             raise InputError(None, "time-to-teleport must be > 0 s (teleports are counted)",
                              key="teleport")
@@ -226,7 +236,7 @@ def _signals(net_file: Path) -> int:
 def _write_bundle(network: RoadNetwork, folder: Path, units: Units, options: ConvertOptions
                   ) -> dict:
     from marvel_sumo.sumo.assign import ROUTES_FILE, assign_to_flows
-    from marvel_sumo.sumo.freeflow import match_free_flow
+    from marvel_sumo.sumo.matchtimes import match_times
     scale, seed = options.demand_scale, options.seed
     plain = folder / "plain"
     plain.mkdir()
@@ -242,8 +252,9 @@ def _write_bundle(network: RoadNetwork, folder: Path, units: Units, options: Con
     netconvert(folder, options.signals)
     _check_net(network, folder / "net.net.xml", ids, table)
     speeds = None
-    if options.match_free_flow:
-        speeds = match_free_flow(network, folder, ids, table, options.signals)
+    if options.match_times != "none":
+        speeds = match_times(network, folder, ids, table, units, options.match_times,
+                             options.signals)
     missing = _missing_turns(network, folder / "net.net.xml", ids)
     if missing:
         log.info("%s: netconvert built no turn for %d of the graph's turns, e.g. %s",
@@ -283,13 +294,18 @@ def _write_bundle(network: RoadNetwork, folder: Path, units: Units, options: Con
     if speeds is not None:
         for e in range(network.num_edges):
             links[ids[e]]["uncongested_s"] = round(float(speeds["uncongested_s"][e]), 3)
-    return {"format": FORMAT, "network": network.name, "sources": network.sources,
-            "units": units.as_dict(), "layout": layout, "demand": demand, "files": files,
-            "options": asdict(options), "signals": _signals(folder / "net.net.xml"),
-            "zones": [int(n) for n in network.node_ids[network.is_zone]],
-            "lanes_rule": f"max(1, round(capacity x {scale:g} / {options.lane_capacity:g}))",
-            "free_flow_match": None if speeds is None else speeds["summary"],
-            "connector_length_m": CONNECTOR_LENGTH_M, "missing_turns": missing, "edges": links}
+            links[ids[e]]["target_s"] = round(float(speeds["target_s"][e]), 3)
+    document = {"format": FORMAT, "network": network.name, "sources": network.sources,
+                "units": units.as_dict(), "layout": layout, "demand": demand, "files": files,
+                "options": asdict(options), "signals": _signals(folder / "net.net.xml"),
+                "zones": [int(n) for n in network.node_ids[network.is_zone]],
+                "lanes_rule": f"max(1, round(capacity x {scale:g} / "
+                              f"{options.lane_capacity:g}))",
+                "connector_length_m": CONNECTOR_LENGTH_M, "missing_turns": missing,
+                "edges": links}
+    if speeds is not None:  # bundles before --match-times had "free_flow_match" (Bundle reads it)
+        document["time_match"] = speeds["summary"]
+    return document
 
 
 def convert_network(network: RoadNetwork, output: str | Path, demand_scale: float | None = None,

@@ -9,6 +9,11 @@ calibration criterion is GEH < 5 on at least 85 % of links), and each link's mea
 traversal time (from leaving the link before it, the junction included, as in the TNTP link
 model) with the equilibrium cost (target: median |SUMO time / cost - 1| <= 0.2).
 
+Both are measured the same way whatever the bundle's link speeds are. A bundle converted with
+``--match-times equilibrium`` has its speed limits set so that SUMO's *uncongested* link times
+are the equilibrium costs: its time agreement then says that the congestion delay lives in the
+speed limits, not in queues (the summary's ``link_speeds`` says which).
+
 The per-link table is written to ``validation.csv`` in the bundle; the summary goes into
 ``bundle.json`` (``validation``) and is what ``convert --validate`` prints.
 """
@@ -120,10 +125,18 @@ def validate_bundle(bundle: Bundle, network: RoadNetwork, seed: int = 1) -> dict
         "targets": {"geh_below_5": GEH_SHARE_TARGET, "median_abs_time_error": TIME_ERROR_TARGET},
         "volumes_pass": share >= GEH_SHARE_TARGET,
         "times_pass": time_error is not None and time_error <= TIME_ERROR_TARGET,
-        "table": TABLE_FILE, **read_statistics(statistics)}
+        "table": TABLE_FILE, "link_speeds": _link_speeds(bundle),
+        **read_statistics(statistics)}
     log.info("validation of %s: GEH<5 on %.1f %% of links, median |time/cost - 1| %s",
              bundle.name, 100 * share, time_error)
     return summary
+
+
+def _link_speeds(bundle: Bundle) -> str:
+    match = bundle.time_match
+    if not match:
+        return "length / free-flow time (not matched)"
+    return f"matched ({match['target']}): {match.get('note', '')}".rstrip(": ")
 
 
 def _write_table(path: Path, network: RoadNetwork, counted, modelled, scores, cost_s, sumo_s,
