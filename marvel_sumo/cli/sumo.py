@@ -132,7 +132,7 @@ def _convert(args) -> int:
           f"{demand.get('assignment', {}).get('method', 'none')}")
     if bundle.time_match:
         match = bundle.time_match
-        print(f"  {match['target']} time match: median |error| {match['median_abs_error']:.4f}, "
+        print(f"  {match['target']} match: median |error| {match['median_abs_error']:.4f}, "
               f"max {match['max_abs_error']:.4f}, {match['capped_links']} links capped, "
               f"{match.get('floored_links', 0)} floored")
         if match.get("note"):
