@@ -3,8 +3,9 @@ calibrated scenarios, episode wall times (warm starts, workers) and co-simulatio
 
 Run (MARVEL_NETWORKS set):
   python tools/bench_sumo_traffic.py validate SiouxFalls Anaheim Berlin-Friedrichshain
-  python tools/bench_sumo_traffic.py validate SiouxFalls --match-times equilibrium
+  python tools/bench_sumo_traffic.py --match-times equilibrium validate SiouxFalls
   python tools/bench_sumo_traffic.py agreement [--teams 3] [--sumo-episodes 40]
+  python tools/bench_sumo_traffic.py --match-times equilibrium agreement --uncalibrated
   python tools/bench_sumo_traffic.py episodes [--episodes 10]
 """
 
@@ -53,23 +54,29 @@ def validate(args) -> None:
                   f"{v['teleports']:>10}{bundle.document['signals']:>8}{seconds:>10.1f}")
 
 
-def _team(network, seed: int):
-    return team_scenario(network, 3, 1.2, seed, cost=CostModel(mean="free_flow", cv=0.1),
+def _team(network, seed: int, mean: str = "free_flow"):
+    return team_scenario(network, 3, 1.2, seed, cost=CostModel(mean=mean, cv=0.1),
                          rng=np.random.default_rng(seed), name=f"SiouxFalls_team{seed}")
 
 
 def agreement(args) -> None:
     network = open_network("SiouxFalls")
     with tempfile.TemporaryDirectory() as tmp:
-        bundle, _ = _bundle("SiouxFalls", Path(tmp), args.demand_scale, validate=False)
+        bundle, _ = _bundle("SiouxFalls", Path(tmp), args.demand_scale, validate=False,
+                            match_times=args.match_times)
         engine = SumoEngine(bundle=str(bundle.directory))
         print(f"{'team':<8}{'graph let':>10}{'SUMO let':>10}{'|diff|':>8}{'SUMO CI95':>18}"
               f"{'assumed':>9}")
         for seed in range(1, args.teams + 1):
-            team = _team(network, seed)
-            document = calibrate(bundle, team, args.calibration_episodes, seed=1000 * seed)
-            path = write_calibration(document, Path(tmp) / f"calibration{seed}.json")
-            scenario = calibrated_scenario(team, path)
+            if args.uncalibrated:  # the μ the bundle's speeds were matched to
+                scenario = _team(network, seed, {"equilibrium": "flow"}.get(args.match_times,
+                                                                            "free_flow"))
+                document = {"too_few": "-"}
+            else:
+                team = _team(network, seed)
+                document = calibrate(bundle, team, args.calibration_episodes, seed=1000 * seed)
+                path = write_calibration(document, Path(tmp) / f"calibration{seed}.json")
+                scenario = calibrated_scenario(team, path)
             graph = evaluate(scenario, PolicySpec("let"), args.graph_episodes, seed=0,
                              engine=GraphEngine())
             sumo = evaluate(scenario, PolicySpec("let"), args.sumo_episodes, seed=0,
@@ -124,17 +131,20 @@ def episodes(args) -> None:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--demand-scale", type=float, default=None)
+    parser.add_argument("--match-times", choices=("none", "free-flow", "equilibrium"),
+                        default="free-flow", help="link speed target (convert --match-times)")
     sub = parser.add_subparsers(dest="command", required=True)
     v = sub.add_parser("validate")
     v.add_argument("networks", nargs="+")
-    v.add_argument("--match-times", choices=("none", "free-flow", "equilibrium"),
-                   default="free-flow", help="link speed target (convert --match-times)")
     v.set_defaults(func=validate)
     a = sub.add_parser("agreement")
     a.add_argument("--teams", type=int, default=3)
     a.add_argument("--calibration-episodes", type=int, default=20)
     a.add_argument("--sumo-episodes", type=int, default=40)
     a.add_argument("--graph-episodes", type=int, default=4000)
+    a.add_argument("--uncalibrated", action="store_true",
+                   help="budgets on the μ the speeds were matched to (free-flow times, or the "
+                        "equilibrium costs with --match-times equilibrium), no calibration")
     a.set_defaults(func=agreement)
     e = sub.add_parser("episodes")
     e.add_argument("--episodes", type=int, default=10)
