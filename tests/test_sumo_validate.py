@@ -58,3 +58,17 @@ def test_sioux_falls_background_reproduces_the_equilibrium_volumes(networks_dir,
     validation = bundle.document["validation"]
     assert validation["volumes_pass"] and validation["geh_below_5"] >= 0.85
     assert validation["teleports"] == 0
+
+
+@pytest.mark.slow
+def test_sioux_falls_meets_both_targets_with_equilibrium_speeds(networks_dir, tmp_path):
+    """With --match-times equilibrium the congestion delay is in the speed limits: SUMO's link
+    times then match the equilibrium costs as well as its volumes (about 40 s)."""
+    from marvel_sumo.sumo import convert_network
+    from marvel_sumo.sumo.convert import ConvertOptions
+    bundle = convert_network(open_network("SiouxFalls"), tmp_path / "sf",
+                             options=ConvertOptions(match_times="equilibrium", validate=True))
+    validation = bundle.document["validation"]
+    assert validation["volumes_pass"] and validation["times_pass"], validation
+    assert validation["median_abs_time_error"] <= 0.1 and validation["teleports"] == 0
+    assert "speed limits" in validation["link_speeds"]
