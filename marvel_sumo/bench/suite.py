@@ -85,6 +85,9 @@ class SuiteConfig:
             tf = 1.0 team cases (absent folder: the report says "not run").
         sumo: also run ``sumo_policies`` in SUMO on the first ``sumo_cases`` tf = 1.0 team
             cases of ``sumo_networks`` (slow; off by default).
+        sumo_bundle: the bundle folder the SUMO cells run in (e.g. one converted with
+            ``--match-times equilibrium``, whose link times are the cost model's); None: the
+            network's shipped or cached bundle at ``sumo_demand_scale``.
     """
 
     networks: tuple[str, ...] = PAPER_NETWORKS
@@ -106,6 +109,7 @@ class SuiteConfig:
     sumo_episodes: int = 20
     sumo_policies: tuple[str, ...] = ("let", "reliable", "hop", "marvel")
     sumo_demand_scale: float | None = None
+    sumo_bundle: str | None = None
 
     @classmethod
     def quick(cls, **changes) -> "SuiteConfig":
@@ -196,7 +200,8 @@ def _ablation_cells(config: SuiteConfig, network: str, cases: list[Case]) -> lis
 def _sumo_cells(config: SuiteConfig) -> list[Cell]:
     """SUMO cells, and their graph-engine counterparts where the main comparison lacks them
     (the report pairs a SUMO cell with the first episodes of the graph cell of its case)."""
-    options = (("demand_scale", config.sumo_demand_scale),)
+    options = ((("bundle", str(Path(config.sumo_bundle).resolve())),) if config.sumo_bundle
+               else (("demand_scale", config.sumo_demand_scale),))
     cells = []
     for network in config.sumo_networks:
         for case in team_cases(network, config.sumo_cases, config.seed, (1.0,)):

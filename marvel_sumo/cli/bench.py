@@ -64,6 +64,8 @@ def _register_suite(family) -> None:
     p.add_argument("--ablations", default=d.ablations,
                    help="folder of <Network>_<variant>.pt ablation checkpoints")
     p.add_argument("--sumo", action="store_true", help="also run a few cases in SUMO (slow)")
+    p.add_argument("--sumo-bundle", type=Path, default=None,
+                   help="bundle folder for the SUMO cells (default: the network's own)")
     p.add_argument("--quick", action="store_true",
                    help="SiouxFalls, 1 case per tf, 20 episodes (a few minutes)")
     p.add_argument("--report", type=Path, default=None,
@@ -96,7 +98,11 @@ def run_suite(args) -> int:
     if unknown:
         raise MarvelError(f"unknown policies {', '.join(unknown)}; available: "
                           f"{', '.join(sorted(available()))}")
+    if args.sumo_bundle is not None and not (args.sumo_bundle / "bundle.json").is_file():
+        raise MarvelError(f"--sumo-bundle {args.sumo_bundle}: not a bundle folder (no "
+                          "bundle.json; make one with `marvel-sumo convert`)")
     chosen = dict(policies=tuple(args.policies), ablations=args.ablations, sumo=args.sumo,
+                  sumo_bundle=None if args.sumo_bundle is None else str(args.sumo_bundle),
                   seed=args.seed, tfs=tuple(args.tf), screened=tuple(args.screened))
     if args.quick:
         config = SuiteConfig.quick(**chosen)
