@@ -45,7 +45,7 @@ class NetworkSize:
 #: Default sizes per network. A Winnipeg team case costs ~55 s of one core for all methods
 #: (MARVEL's embedding fit, PQL's tables, HOP's scenarios), a SiouxFalls one ~5 s.
 SIZES = {"SiouxFalls": NetworkSize(80, 12, 6), "Anaheim": NetworkSize(60, 12, 6),
-         "Berlin-Friedrichshain": NetworkSize(30, 12, 6), "Winnipeg": NetworkSize(12, 4, 2)}
+         "Berlin-Friedrichshain": NetworkSize(20, 12, 6), "Winnipeg": NetworkSize(12, 4, 2)}
 OTHER_SIZE = NetworkSize(20, 6, 3)
 #: Policies run on the first `DEFAULT_SCREEN` episodes only (a share `DEFAULT_SCREEN` /
 #: `DEFAULT_EPISODES` of the illustrative ones): on SiouxFalls they trail the leaders or
@@ -82,7 +82,8 @@ class SuiteConfig:
         seed: the suite seed the teams and missions are drawn from.
         illustrative_episodes: episodes per illustrative cell (0: leave them out).
         ablations: a folder of ``<Network>_<variant>.pt`` checkpoints run on that network's
-            tf = 1.0 team cases (absent folder: the report says "not run").
+            first ``ablation_cases`` tf = 1.0 team cases (absent folder: the report says "not
+            run").
         sumo: also run ``sumo_policies`` in SUMO on the first ``sumo_cases`` tf = 1.0 team
             cases of ``sumo_networks`` (slow; off by default).
         sumo_bundle: the bundle folder the SUMO cells run in (e.g. one converted with
@@ -103,6 +104,7 @@ class SuiteConfig:
     seed: int = 0
     illustrative_episodes: int = 4000
     ablations: str = str(ABLATIONS)
+    ablation_cases: int = 40
     sumo: bool = False
     sumo_networks: tuple[str, ...] = ("SiouxFalls",)
     sumo_cases: int = 2
@@ -192,7 +194,8 @@ def ablation_checkpoints(folder: str | Path, network: str) -> dict[str, Path]:
 
 def _ablation_cells(config: SuiteConfig, network: str, cases: list[Case]) -> list[Cell]:
     variants = ablation_checkpoints(config.ablations, network)
-    chosen = [c for c in cases if c.kind == "team" and c.tf == 1.0]
+    chosen = [c for c in cases if c.kind == TEAM and c.tf == 1.0
+              and c.index < config.ablation_cases]
     return [_cell(case, MARVEL, config.episodes, label=f"{MARVEL}:{variant}", checkpoint=path)
             for variant, path in variants.items() for case in chosen]
 
