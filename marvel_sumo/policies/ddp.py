@@ -31,10 +31,15 @@ LET cost-to-go. The rounds are Jacobi sweeps (every list re-sorted against the p
 on small networks they settle in a few rounds, on Winnipeg about 20 of 1040 nodes keep swapping
 entries through cycles and the search stops at MaxIt. Every solve that stops at MaxIt without
 settling is counted in ``DDP.unsettled`` (and logged once per scenario as a warning).
+
+With numba installed (the ``fast`` extra) the rounds of solves over 256 edges or more run
+compiled (`ddp_rounds.iterate`: the same floating-point operations in the same order, identical
+lists and moments; ~4× faster on Winnipeg); smaller solves run the numpy loop `_rounds`.
 """
 
 from __future__ import annotations
 
+import functools
 import logging
 from dataclasses import dataclass, field
 
@@ -56,6 +61,7 @@ _LOG = logging.getLogger(__name__)
 _ZETA_STEP = 0.25
 _ZETA_RANGE = (0.0, 3.0)
 _ZETA_ROUNDS = 4
+_COMPILED_FROM = 256  # edges: smaller solves run the numpy rounds (no numba import)
 
 
 @dataclass(frozen=True)
@@ -87,41 +93,68 @@ def solve_lists(scenario: Scenario, destination: int, knowledge: Knowledge, dist
     mean = np.where(np.isfinite(distance), distance, penalty)
     second = mean ** 2
     mean[destination] = second[destination] = 0.0
-    tails = net.tail[edges]
+    tails, head = net.tail[edges], net.head[edges]
+    link_c1, link_c2 = c1[edges], c2[edges]
+    link_var = link_c2 - link_c1 ** 2
+    rounds_of = _compiled_rounds() if len(edges) >= _COMPILED_FROM else None
+    order, mean, second, rounds, converged = (rounds_of or _rounds)(
+        edges, tails, head, link_c1, link_c2, link_var, p[edges], mean, second, penalty,
+        destination, zeta, theta, max_it)
+    e, t = edges[order], tails[order]
+    starts = np.flatnonzero(np.r_[True, t[1:] != t[:-1]]) if len(e) else np.zeros(0, dtype=int)
+    lists = {int(t[s]): e[s:end] for s, end in zip(starts, np.r_[starts[1:], len(e)])}
+    return DecisionLists(lists, mean, second, rounds, converged)
+
+
+
+def _rounds(edges: np.ndarray, tails: np.ndarray, head: np.ndarray, c1: np.ndarray,
+            c2: np.ndarray, link_var: np.ndarray, p_edge: np.ndarray, mean: np.ndarray,
+            second: np.ndarray, penalty: float, destination: int, zeta: float, theta: float,
+            max_it: int) -> tuple[np.ndarray, np.ndarray, np.ndarray, int, bool]:
+    """The rounds of `solve_lists` (numpy form; `ddp_rounds.iterate` is the same loop
+    compiled): arrays indexed like ``edges``; returns (order, mean, second, rounds, converged)."""
     order = None
     rounds, converged = 0, False
-    head, link_c1 = net.head[edges], c1[edges]
-    link_var = c2[edges] - link_c1 ** 2
     for rounds in range(1, max_it + 1):
         var = np.maximum(link_var + second[head] - mean[head] ** 2, 0.0)
-        score = link_c1 + mean[head] + zeta * np.sqrt(var)
+        score = c1 + mean[head] + zeta * np.sqrt(var)
         new_order = np.lexsort((edges, score, tails))
         same_lists = order is not None and np.array_equal(new_order, order)
         order = new_order
         if not same_lists:  # the list weights depend on the order only: kept while it holds
-            e, t = edges[order], tails[order]
-            first = np.r_[True, t[1:] != t[:-1]] if len(e) else np.zeros(0, dtype=bool)
-            group_start = np.maximum.accumulate(np.where(first, np.arange(len(e)), 0))
-            w = p[e] * _grouped_exclusive_cumprod(1.0 - p[e], group_start)
-            h = net.head[e]
+            t = tails[order]
+            first = np.r_[True, t[1:] != t[:-1]] if len(order) else np.zeros(0, dtype=bool)
+            group_start = np.maximum.accumulate(np.where(first, np.arange(len(order)), 0))
+            pe = p_edge[order]
+            w = pe * _grouped_exclusive_cumprod(1.0 - pe, group_start)
+            h = head[order]
             nodes, starts = t[first], np.flatnonzero(first)
-            none_open = np.multiply.reduceat(1.0 - p[e], starts) if len(e) else np.zeros(0)
-            c1e, c2e = c1[e], c2[e]
-        new_mean = np.full(net.num_nodes, penalty)
-        new_second = np.full(net.num_nodes, penalty ** 2)
-        new_mean[nodes] = np.add.reduceat(w * (c1e + mean[h]), starts) + none_open * penalty
-        new_second[nodes] = np.add.reduceat(
-            w * (c2e + 2 * c1e * mean[h] + second[h]), starts) + none_open * penalty ** 2
+            none_open = np.multiply.reduceat(1.0 - pe, starts) if len(order) else np.zeros(0)
+            c1e, c2e = c1[order], c2[order]
+        new_mean = np.full(len(mean), penalty)
+        new_second = np.full(len(mean), penalty ** 2)
+        if len(order):
+            new_mean[nodes] = np.add.reduceat(w * (c1e + mean[h]), starts) + none_open * penalty
+            new_second[nodes] = np.add.reduceat(
+                w * (c2e + 2 * c1e * mean[h] + second[h]), starts) + none_open * penalty ** 2
         new_mean[destination] = new_second[destination] = 0.0
         change = float(np.abs(new_mean - mean).max())
         mean, second = new_mean, new_second
         if same_lists and change <= theta:
             converged = True
             break
-    e, t = edges[order], tails[order]
-    starts = np.flatnonzero(np.r_[True, t[1:] != t[:-1]]) if len(e) else np.zeros(0, dtype=int)
-    lists = {int(t[s]): e[s:end] for s, end in zip(starts, np.r_[starts[1:], len(e)])}
-    return DecisionLists(lists, mean, second, rounds, converged)
+    return order, mean, second, rounds, converged
+
+
+@functools.cache
+def _compiled_rounds():
+    """`ddp_rounds.iterate` (imported on first use: numba is slow to import), or None without
+    numba."""
+    try:
+        from marvel_sumo.policies.ddp_rounds import iterate
+    except ImportError:
+        return None
+    return iterate
 
 
 def budget_window(scenario: Scenario, destination: int, origins: tuple[int, ...],
