@@ -24,8 +24,8 @@ def run_checked(scenario, episodes: int, monkeypatch) -> dict:
         seen["calls"] += 1
         return found
 
-    def counted(self, scenario, rows, is_open, last):
-        out = moved(self, scenario, rows, is_open, last)
+    def counted(self, *args):
+        out = moved(self, *args)
         seen["skipped"] += int((~out).sum())
         return out
 

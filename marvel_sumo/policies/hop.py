@@ -13,10 +13,17 @@ reversed network (``min_only`` over the N destination copies), recomputed when t
 changes, for the scenarios where an edge whose state changed is tight only (`HOP._moved`: on
 a slack edge the times cannot change). HOP never values gathering information: it assumes it
 will know everything after one step.
+
+With numba installed (the ``fast`` extra) the times come from `hop_dijkstra`: a compiled
+Dijkstra per scenario for the first solve of an episode, and after reveals an exact repair of
+the previous times (closings, then openings) instead of a re-solve; the numbers are scipy's bit
+for bit (`tests/test_hop_dijkstra.py`). Only the revealed edges' columns of the draws are
+re-compared after a reveal (the draws differ from the knowledge nowhere else).
 """
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -47,6 +54,10 @@ class ScenarioCopies:
                             slots * copies]
         self.shape = (n * copies, n * copies)
         self.copies, self.nodes = copies, n
+        self.template_indptr = template.indptr.astype(np.int64)
+        self.template_indices = template.indices.astype(np.int64)
+        self.out_slot = np.argsort(self.template_indices, kind="stable")  # slots by tail
+        self.out_ptr = np.r_[0, np.cumsum(np.bincount(self.template_indices, minlength=n))]
 
     def distances(self, weight: np.ndarray, destination: int) -> np.ndarray:
         """Shortest time to ``destination`` from every node in every copy: shape ``(N, |V|)``.
@@ -62,6 +73,17 @@ class ScenarioCopies:
         sources = destination + self.nodes * np.arange(m)
         return dijkstra(graph, directed=True, indices=sources, min_only=True).reshape(
             m, self.nodes)
+
+
+@functools.cache
+def _compiled_dijkstra():
+    """The `hop_dijkstra` module (imported on first use: numba is slow to import), or None
+    without numba."""
+    try:
+        from marvel_sumo.policies import hop_dijkstra
+    except ImportError:
+        return None
+    return hop_dijkstra
 
 
 @register("hop", "hindsight optimisation: sampled scenarios consistent with the knowledge")
@@ -92,27 +114,67 @@ class HOP:
         key = (obs.destination, k.revealed_key)
         found = self._distance.get(key)
         if found is None:
-            state = k.state
-            is_open = np.where(state == OPEN, True,
-                               np.where(state == CLOSED, False, self._open_draw))
+            state = k.state.copy()
             last = self._last.get(obs.destination)
             if last is None:
-                changed = np.arange(self.samples)
+                is_open = np.where(state == OPEN, True,
+                                   np.where(state == CLOSED, False, self._open_draw))
+                rows = np.arange(self.samples)
                 found = np.empty((self.samples, obs.scenario.network.num_nodes))
+                self._solve(found, rows, is_open, obs.destination)
             else:  # only the scenarios whose open states the reveals changed are re-solved
-                changed = np.flatnonzero((is_open != last[0]).any(axis=1))
-                found = last[1].copy()
-                changed = changed[self._moved(obs.scenario, changed, is_open, last)]
-            if len(changed):
-                weight = np.where(is_open[changed], self._cost[changed], np.inf)
-                found[changed] = self._copies.distances(weight, obs.destination)
-            self._last[obs.destination] = (is_open, found)
+                last_state, last_open, last_found = last
+                edges = np.flatnonzero(state != last_state)  # a draw differs only where revealed
+                is_open = last_open.copy()
+                is_open[:, edges] = np.where(state[edges] == OPEN, True,
+                                             np.where(state[edges] == CLOSED, False,
+                                                      self._open_draw[:, edges]))
+                rows = np.flatnonzero((is_open[:, edges] != last_open[:, edges]).any(axis=1))
+                found = last_found.copy()
+                rows = rows[self._moved(obs.scenario, rows, edges, is_open, last_open,
+                                        last_found)]
+                self._update(found, rows, edges, is_open, last_open, obs.destination)
+            self._last[obs.destination] = (state, is_open, found)
             self._distance[key] = found
         return found
 
-    def _moved(self, scenario: Scenario, rows: np.ndarray, is_open: np.ndarray,
-               last: tuple[np.ndarray, np.ndarray]) -> np.ndarray:
-        """Per scenario of ``rows``: whether its shortest times can change. They cannot when
+    def _solve(self, found: np.ndarray, rows: np.ndarray, is_open: np.ndarray,
+               destination: int) -> None:
+        """found[rows] = the shortest times of those scenarios, solved from scratch."""
+        if not len(rows):
+            return
+        compiled = _compiled_dijkstra()
+        if compiled is None:
+            weight = np.where(is_open[rows], self._cost[rows], np.inf)
+            found[rows] = self._copies.distances(weight, destination)
+            return
+        c = self._copies
+        solved = np.empty((len(rows), c.nodes))
+        compiled.distances(c.template_indptr, c.template_indices, c.slot_edge, self._cost,
+                           is_open, rows, int(destination), solved)
+        found[rows] = solved
+
+    def _update(self, found: np.ndarray, rows: np.ndarray, edges: np.ndarray,
+                is_open: np.ndarray, last_open: np.ndarray, destination: int) -> None:
+        """found[rows] (the times under ``last_open``) updated to the times under ``is_open``
+        (they differ on ``edges`` only): `hop_dijkstra.repair`, the same numbers as `_solve`."""
+        if not len(rows):
+            return
+        compiled = _compiled_dijkstra()
+        if compiled is None:
+            self._solve(found, rows, is_open, destination)
+            return
+        c, net = self._copies, self._network
+        solved = np.ascontiguousarray(found[rows])
+        compiled.repair(c.template_indptr, c.template_indices, c.slot_edge, c.out_ptr,
+                        c.out_slot, net.tail, net.head, self._in_template, self._cost, is_open,
+                        last_open, rows, edges.astype(np.int64), int(destination), solved)
+        found[rows] = solved
+
+    def _moved(self, scenario: Scenario, rows: np.ndarray, edges: np.ndarray,
+               is_open: np.ndarray, last_open: np.ndarray, before: np.ndarray) -> np.ndarray:
+        """Per scenario of ``rows``: whether its shortest times can change (the open states
+        differ from ``last_open`` on ``edges`` only). They cannot when
         every edge whose state changed is slack there, c_e + d(head) > d(tail) (d the times
         before): a slack edge is on no shortest path, so closing it changes nothing, and
         opening it improves nothing (Bellman's condition still holds everywhere). Dijkstra's
@@ -121,12 +183,12 @@ class HOP:
         if not len(rows):
             return np.zeros(0, dtype=bool)
         net = scenario.network
-        row, edge = np.nonzero(is_open[rows] != last[0][rows])
+        row, column = np.nonzero(is_open[rows][:, edges] != last_open[rows][:, edges])
+        edge = edges[column]
         if not self._in_template[edge].all():
             keep = self._in_template[edge]
             row, edge = row[keep], edge[keep]
         sample = rows[row]
-        before = last[1]
         via = self._cost[sample, edge] + before[sample, net.head[edge]]
         at_tail = before[sample, net.tail[edge]]
         slack = via > at_tail + 1e-9 * np.maximum(np.abs(at_tail), 1.0)
