@@ -22,36 +22,36 @@ from numba import njit
 
 @njit(cache=True)
 def _push(heap_d, heap_v, size, d, v):  # pragma: no cover - compiled
+    """Binary min-heap push (the hole moves up; no swaps)."""
     i = size
-    heap_d[i], heap_v[i] = d, v
     while i > 0:
         parent = (i - 1) >> 1
-        if heap_d[parent] <= heap_d[i]:
+        if heap_d[parent] <= d:
             break
-        heap_d[i], heap_d[parent] = heap_d[parent], heap_d[i]
-        heap_v[i], heap_v[parent] = heap_v[parent], heap_v[i]
+        heap_d[i], heap_v[i] = heap_d[parent], heap_v[parent]
         i = parent
+    heap_d[i], heap_v[i] = d, v
     return size + 1
 
 
 @njit(cache=True)
 def _pop(heap_d, heap_v, size):  # pragma: no cover - compiled
+    """Binary min-heap pop (the last entry sinks from the root's hole; no swaps)."""
     d, v = heap_d[0], heap_v[0]
     size -= 1
-    heap_d[0], heap_v[0] = heap_d[size], heap_v[size]
+    last_d, last_v = heap_d[size], heap_v[size]
     i = 0
     while True:
-        left = 2 * i + 1
-        if left >= size:
+        child = 2 * i + 1
+        if child >= size:
             break
-        child = left
-        if left + 1 < size and heap_d[left + 1] < heap_d[left]:
-            child = left + 1
-        if heap_d[i] <= heap_d[child]:
+        if child + 1 < size and heap_d[child + 1] < heap_d[child]:
+            child += 1
+        if last_d <= heap_d[child]:
             break
-        heap_d[i], heap_d[child] = heap_d[child], heap_d[i]
-        heap_v[i], heap_v[child] = heap_v[child], heap_v[i]
+        heap_d[i], heap_v[i] = heap_d[child], heap_v[child]
         i = child
+    heap_d[i], heap_v[i] = last_d, last_v
     return d, v, size
 
 
