@@ -270,9 +270,11 @@ def _mission_table(kind: str, by_network: dict) -> str:
     networks = sorted(by_network)
     methods = _order({m for n in networks for m in by_network[n] if ":" not in m})
     out = ["| method | " + " | ".join(networks) + " |", "|---|" + "---|" * len(networks)]
+    full = {n: max(len(v) for v in by_network[n].values()) for n in networks}
     for m in methods:
         out.append(f"| {m} | " + " | ".join(
-            _fmt(estimate(list(by_network[n].get(m, {}).values()))) for n in networks) + " |")
+            _fmt(estimate(list(by_network[n].get(m, {}).values())))
+            + _partial(len(by_network[n].get(m, {})), full[n]) for n in networks) + " |")
     rows = {"MARVEL − best baseline (paired)": [], "MARVEL − rollout (paired)": [],
             "MARVEL − let (paired)": []}
     for n in networks:
@@ -284,10 +286,15 @@ def _mission_table(kind: str, by_network: dict) -> str:
             rows[label].append(_fmt(paired(table[MARVEL], table[other]), True)
                                + (f" vs {other}" if other == best else "") if ok else "–")
     out += [f"| {label} | " + " | ".join(values) + " |" for label, values in rows.items()]
-    counts = ", ".join(f"{n}: {max(len(v) for v in by_network[n].values())} missions"
-                       for n in networks)
+    counts = ", ".join(f"{n}: {full[n]} missions" for n in networks)
     return f"**{kind.capitalize()} missions** ({counts}; mean over missions ± 95 % half-width)." \
         f"\n\n" + "\n".join(out)
+
+
+def _partial(count: int, full: int) -> str:
+    """A note where a method ran on fewer missions than the others (its mean is over those;
+    paired differences use the common ones)."""
+    return f" ({count} of {full})" if 0 < count < full else ""
 
 
 def _illustrative_section(results: Results) -> str:
