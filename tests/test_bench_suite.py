@@ -197,7 +197,7 @@ def test_screened_policies_run_a_prefix_of_the_episodes():
     assert paired({"c": long}, {"c": short}).episodes == 20  # paired on the common episodes
 
 
-def test_sizes_are_per_network_and_rollout_skips_costly_team_cases():
+def test_sizes_are_per_network_and_rollout_skips_the_costly_networks():
     config = SuiteConfig(networks=("SiouxFalls", "Winnipeg"), policies=("let", "rollout"),
                          illustrative_episodes=0, ablations="/nonexistent")
     cells = suite_cells(config)
@@ -207,8 +207,8 @@ def test_sizes_are_per_network_and_rollout_skips_costly_team_cases():
     assert len(teams["Winnipeg"]) == 3 * config.size("Winnipeg").cases
     assert config.size("SiouxFalls").cases > config.size("Winnipeg").cases
     rollout = [c for c in cells if c.policy == "rollout"]
-    assert {c.case.network for c in rollout if c.case.kind == TEAM} == {"SiouxFalls"}
-    assert any(c.case.network == "Winnipeg" and c.case.kind != TEAM for c in rollout)
+    assert {c.case.network for c in rollout} == {"SiouxFalls"}
+    assert {c.case.kind for c in rollout} == {TEAM, "scout", "mirror"}
     assert all(c.spec.options == {"samples": 8, "scouts": 1} for c in rollout)
     # --cases N overrides every network's default
     override = suite_cells(SuiteConfig(networks=("SiouxFalls", "Winnipeg"), cases=2,

@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-from marvel_sumo.bench.cases import (MIRROR, TEAM, TF_VALUES, Case, illustrative_cases,
+from marvel_sumo.bench.cases import (MIRROR, TF_VALUES, Case, illustrative_cases,
                                      scout_cases, team_cases)
 from marvel_sumo.bench.cells import GRAPH, SUMO, Cell, file_digest
 from marvel_sumo.errors import MarvelError
@@ -56,10 +56,10 @@ SCREENED = ("pi_tau", "fma", "dot-path", "pql", "rao", "ddp", "rollout")
 #: teacher (8 sampled worlds, one scout continuation) rather than its 32-world default, which
 #: costs ~20 s per Winnipeg scout-mission episode.
 POLICY_OPTIONS = {"rollout": {"samples": 8, "scouts": 1}}
-#: `rollout` (a teacher, not a baseline) runs team cases only on these networks; elsewhere it
-#: runs the scout and mirror missions (on Berlin-Friedrichshain's teams it wanders to the step
-#: limit, ~50 s per episode).
-ROLLOUT_TEAM_NETWORKS = ("SiouxFalls", "Anaheim")
+#: `rollout` (a teacher, not a baseline) runs only on these networks (and the illustrative
+#: scenarios): on Berlin-Friedrichshain's teams it wanders to the step limit (~50 s per
+#: episode), on its and Winnipeg's scout missions one cell takes 5–15 minutes.
+ROLLOUT_NETWORKS = ("SiouxFalls", "Anaheim")
 ABLATIONS = Path(__file__).resolve().parents[2] / "policy" / "ablations"
 
 
@@ -77,7 +77,7 @@ class SuiteConfig:
         scouts: scout missions per network (none where the generator is missing).
         mirrors: mirror missions per network (a robot should not detour).
         policies: the methods.
-        rollout_teams: networks on which `rollout` also runs the team cases.
+        rollout_networks: the networks `rollout` runs on (besides the illustrative scenarios).
         tfs: robot A's budget factors.
         seed: the suite seed the teams and missions are drawn from.
         illustrative_episodes: episodes per illustrative cell (0: leave them out).
@@ -99,7 +99,7 @@ class SuiteConfig:
     scouts: int | None = None
     mirrors: int | None = None
     policies: tuple[str, ...] = ALL_POLICIES
-    rollout_teams: tuple[str, ...] = ROLLOUT_TEAM_NETWORKS
+    rollout_networks: tuple[str, ...] = ROLLOUT_NETWORKS
     tfs: tuple[float, ...] = TF_VALUES
     seed: int = 0
     illustrative_episodes: int = 4000
@@ -158,8 +158,8 @@ def suite_cells(config: SuiteConfig) -> list[Cell]:
 
 
 def _runs(config: SuiteConfig, name: str, case: Case) -> bool:
-    """Whether policy ``name`` runs on ``case`` (`rollout` skips most networks' team cases)."""
-    return name != "rollout" or case.kind != TEAM or case.network in config.rollout_teams
+    """Whether policy ``name`` runs on ``case`` (`rollout` only on `rollout_networks`)."""
+    return name != "rollout" or case.network in config.rollout_networks
 
 
 def _cell(case: Case, name: str, episodes: int, engine: str = GRAPH, engine_options=(),
@@ -194,7 +194,7 @@ def ablation_checkpoints(folder: str | Path, network: str) -> dict[str, Path]:
 
 def _ablation_cells(config: SuiteConfig, network: str, cases: list[Case]) -> list[Cell]:
     variants = ablation_checkpoints(config.ablations, network)
-    chosen = [c for c in cases if c.kind == TEAM and c.tf == 1.0
+    chosen = [c for c in cases if c.kind == "team" and c.tf == 1.0
               and c.index < config.ablation_cases]
     return [_cell(case, MARVEL, config.episodes, label=f"{MARVEL}:{variant}", checkpoint=path)
             for variant, path in variants.items() for case in chosen]
