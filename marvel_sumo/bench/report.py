@@ -368,14 +368,24 @@ def _sumo_section(results: Results) -> str:
                      if k in sumo}
             episodes = max(len(v) for v in sumo.values())
             rows.append(f"| {network} | {policy} | {len(sumo)} × {episodes} | "
-                        f"{_fmt(estimate(list(graph.values())))} | "
-                        f"{_fmt(estimate(list(sumo.values())))} | "
-                        f"{_fmt(paired(sumo, graph), True)} |")
+                        f"{_fmt_few(estimate(list(graph.values())))} | "
+                        f"{_fmt_few(estimate(list(sumo.values())))} | "
+                        f"{_fmt_few(paired(sumo, graph), True)} |")
     if not rows:
         return "Not run (pass `--sumo`; SUMO episodes take seconds each)."
-    head = ["| network | method | cases × episodes | graph engine | SUMO | SUMO − graph (paired "
+    head = [f"± is the 95 % half-width over cases, or, with fewer than {MIN_CASES} cases, with "
+            "the cases held fixed (marked *): it then speaks for these teams only.\n",
+            "| network | method | cases × episodes | graph engine | SUMO | SUMO − graph (paired "
             "seeds) |", "|---|---|---|---|---|---|"]
     return "\n".join(head + rows)
+
+
+def _fmt_few(e: Estimate, signed: bool = False) -> str:
+    """`_fmt`, with the cases-fixed half-width where there are too few cases for the other."""
+    if e.cases == 0 or e.cases >= MIN_CASES:
+        return _fmt(e, signed)
+    sign = "+" if signed else ""
+    return f"{e.mean:{sign}.3f} ± {e.half_episode:.3f}*"
 
 
 def _runtime_section(results: Results) -> str:
