@@ -193,7 +193,7 @@ def _headline(verdicts: list, results: Results) -> str:
         elif _verdict(diff) == "ahead":
             ahead.append(f"{where} ({diff.mean:+.3f} vs {best}, {share:.0%} of the gap)")
         elif _verdict(diff) == "behind":
-            behind.append(f"{where} ({diff.mean:+.3f} vs {best})")
+            behind.append(f"{where} ({diff.mean:+.3f} ± {_half(diff):.3f} vs {best})")
         elif diff.mean == 0 and _half(diff) == 0:
             tied.append(f"{where} (the same score as {best} on every episode)")
         else:
@@ -204,9 +204,10 @@ def _headline(verdicts: list, results: Results) -> str:
              f"{f', and not run in {len(missing)}' if missing else ''}."]
     if ahead:
         lines.append(f"- Ahead: {'; '.join(ahead)}.")
-    not_ahead = tied + behind
-    if not_ahead:
-        lines.append(f"- **Where MARVEL does not come out ahead**: {'; '.join(not_ahead)}.")
+    if behind:
+        lines.append(f"- **Behind** (the paired interval excludes 0): {'; '.join(behind)}.")
+    if tied:
+        lines.append(f"- Within the interval (not ahead): {'; '.join(tied)}.")
     if missing:
         reasons = sorted({results.unavailable.get((w.rsplit(' tf', 1)[0], MARVEL), "no cells")
                           for w in missing})
@@ -349,6 +350,11 @@ def _ablation_section(results: Results, folder: str) -> str:
         return (f"Not run: no ablation checkpoints (`<Network>_<variant>.pt`) in `{folder}`. "
                 "Train them with `python tools/bench_marvel.py ablations --out "
                 f"{folder}` and rerun the suite (finished cells are kept).")
+    trained = {v.partition(":")[2] for n in results.team
+               for v in results.team[n].get(1.0, {}) if v.startswith(f"{MARVEL}:")}
+    missing = [v for v in PAPER_ABLATIONS if v != MARVEL and v not in trained]
+    if missing:
+        rows.append(f"\nNot run (no checkpoint in `{folder}`): {', '.join(missing)}.")
     head = ["| network | variant (tf 1.0) | team SOTA | − full MARVEL, same training (paired) | "
             "paper Table I |",
             "|---|---|---|---|---|"]
@@ -531,8 +537,9 @@ def latest_cells(cells: list[CellScores], runs: list[dict]) -> list[CellScores]:
 
 
 def _ablation_folder(store: CellStore) -> str:
-    runs = store.runs()
-    folder = runs[-1]["config"].get("ablations") if runs else None
+    folders = [r["config"].get("ablations") for r in store.runs()]
+    folders = [f for f in folders if f and Path(f).is_dir()]  # the runs that had ablations
+    folder = folders[-1] if folders else None
     if folder is None:
         from marvel_sumo.bench.suite import ABLATIONS
         folder = str(ABLATIONS)
