@@ -66,6 +66,8 @@ def _register_suite(family) -> None:
     p.add_argument("--sumo", action="store_true", help="also run a few cases in SUMO (slow)")
     p.add_argument("--sumo-bundle", type=Path, default=None,
                    help="bundle folder for the SUMO cells (default: the network's own)")
+    p.add_argument("--sumo-cases", type=validate.count, default=d.sumo_cases,
+                   help=f"tf = 1.0 team cases run in SUMO (default {d.sumo_cases})")
     p.add_argument("--quick", action="store_true",
                    help="SiouxFalls, 1 case per tf, 20 episodes (a few minutes)")
     p.add_argument("--report", type=Path, default=None,
@@ -110,7 +112,8 @@ def run_suite(args) -> int:
         config = SuiteConfig(networks=tuple(args.networks), cases=args.cases,
                              episodes=args.episodes, scouts=args.scouts, mirrors=args.mirrors,
                              screen_episodes=args.screen_episodes,
-                             illustrative_episodes=args.illustrative_episodes, **chosen)
+                             illustrative_episodes=args.illustrative_episodes,
+                             sumo_cases=args.sumo_cases, **chosen)
     cells = suite_cells(config)
     store = CellStore(args.output)
     if args.plan:
