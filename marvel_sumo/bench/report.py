@@ -325,12 +325,13 @@ def _illustrative_section(results: Results) -> str:
 def _ablation_section(results: Results, folder: str) -> str:
     """(d): each variant against full MARVEL trained the same way (``<Network>_marvel.pt`` in
     the ablation folder) where there is one, else against the shipped policy."""
-    rows = []
+    rows, trained = [], set()
     for network in sorted(results.team):
         variants = sorted(m for m in results.team[network].get(1.0, {}) if m.startswith(
             f"{MARVEL}:"))
         if not variants:
             continue
+        trained |= {v.partition(":")[2] for v in variants}
         same = f"{MARVEL}:{MARVEL}"
         reference = same if same in variants else MARVEL
         full = results.team_scores(network, 1.0, reference)
@@ -350,8 +351,6 @@ def _ablation_section(results: Results, folder: str) -> str:
         return (f"Not run: no ablation checkpoints (`<Network>_<variant>.pt`) in `{folder}`. "
                 "Train them with `python tools/bench_marvel.py ablations --out "
                 f"{folder}` and rerun the suite (finished cells are kept).")
-    trained = {v.partition(":")[2] for n in results.team
-               for v in results.team[n].get(1.0, {}) if v.startswith(f"{MARVEL}:")}
     missing = [v for v in PAPER_ABLATIONS if v != MARVEL and v not in trained]
     if missing:
         rows.append(f"\nNot run (no checkpoint in `{folder}`): {', '.join(missing)}.")

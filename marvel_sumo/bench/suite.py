@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-from marvel_sumo.bench.cases import (MIRROR, TF_VALUES, Case, illustrative_cases,
+from marvel_sumo.bench.cases import (MIRROR, TEAM, TF_VALUES, Case, illustrative_cases,
                                      scout_cases, team_cases)
 from marvel_sumo.bench.cells import GRAPH, SUMO, Cell, file_digest
 from marvel_sumo.errors import MarvelError
@@ -194,7 +194,7 @@ def ablation_checkpoints(folder: str | Path, network: str) -> dict[str, Path]:
 
 def _ablation_cells(config: SuiteConfig, network: str, cases: list[Case]) -> list[Cell]:
     variants = ablation_checkpoints(config.ablations, network)
-    chosen = [c for c in cases if c.kind == "team" and c.tf == 1.0
+    chosen = [c for c in cases if c.kind == TEAM and c.tf == 1.0
               and c.index < config.ablation_cases]
     return [_cell(case, MARVEL, config.episodes, label=f"{MARVEL}:{variant}", checkpoint=path)
             for variant, path in variants.items() for case in chosen]

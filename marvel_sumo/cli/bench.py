@@ -100,9 +100,9 @@ def run_suite(args) -> int:
     if unknown:
         raise MarvelError(f"unknown policies {', '.join(unknown)}; available: "
                           f"{', '.join(sorted(available()))}")
-    if args.sumo_bundle is not None and not (args.sumo_bundle / "bundle.json").is_file():
-        raise MarvelError(f"--sumo-bundle {args.sumo_bundle}: not a bundle folder (no "
-                          "bundle.json; make one with `marvel-sumo convert`)")
+    if args.sumo_bundle is not None:
+        from marvel_sumo.sumo.bundle import Bundle
+        Bundle.load(args.sumo_bundle)  # one clear error for a folder that is not a bundle
     chosen = dict(policies=tuple(args.policies), ablations=args.ablations, sumo=args.sumo,
                   sumo_bundle=None if args.sumo_bundle is None else str(args.sumo_bundle),
                   seed=args.seed, tfs=tuple(args.tf), screened=tuple(args.screened))
