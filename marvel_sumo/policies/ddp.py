@@ -39,7 +39,6 @@ lists and moments; ~4× faster on Winnipeg); smaller solves run the numpy loop `
 
 from __future__ import annotations
 
-import functools
 import logging
 from dataclasses import dataclass, field
 
@@ -50,6 +49,7 @@ from scipy.sparse.csgraph import dijkstra
 from marvel_sumo.engine.knowledge import CLOSED, OPEN, Knowledge
 from marvel_sumo.engine.observation import Observation
 from marvel_sumo.policies.base import register
+from marvel_sumo.policies.compiled import kernel
 from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.policies.routing_tree import dead_end_penalty, usable_edges
@@ -146,15 +146,9 @@ def _rounds(edges: np.ndarray, tails: np.ndarray, head: np.ndarray, c1: np.ndarr
     return order, mean, second, rounds, converged
 
 
-@functools.cache
 def _compiled_rounds():
-    """`ddp_rounds.iterate` (imported on first use: numba is slow to import), or None without
-    numba."""
-    try:
-        from marvel_sumo.policies.ddp_rounds import iterate
-    except ImportError:
-        return None
-    return iterate
+    """`ddp_rounds.iterate`, or None without numba."""
+    return kernel("ddp_rounds", "iterate")
 
 
 def budget_window(scenario: Scenario, destination: int, origins: tuple[int, ...],

@@ -23,7 +23,6 @@ re-compared after a reveal (the draws differ from the knowledge nowhere else).
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -33,6 +32,7 @@ from scipy.sparse.csgraph import dijkstra
 from marvel_sumo.engine.knowledge import CLOSED, OPEN
 from marvel_sumo.engine.observation import Observation
 from marvel_sumo.policies.base import register
+from marvel_sumo.policies.compiled import kernel
 from marvel_sumo.scenario.model import Scenario
 from marvel_sumo.validate import ranged
 
@@ -75,15 +75,9 @@ class ScenarioCopies:
             m, self.nodes)
 
 
-@functools.cache
 def _compiled_dijkstra():
-    """The `hop_dijkstra` module (imported on first use: numba is slow to import), or None
-    without numba."""
-    try:
-        from marvel_sumo.policies import hop_dijkstra
-    except ImportError:
-        return None
-    return hop_dijkstra
+    """The `hop_dijkstra` module, or None without numba."""
+    return kernel("hop_dijkstra")
 
 
 @register("hop", "hindsight optimisation: sampled scenarios consistent with the knowledge")

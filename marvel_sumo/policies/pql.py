@@ -32,7 +32,6 @@ table never depends on the episode.
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass, field
 
 import networkx as nx
@@ -42,6 +41,7 @@ from scipy.special import ndtr
 from marvel_sumo.engine.knowledge import CLOSED, OPEN
 from marvel_sumo.engine.observation import Observation
 from marvel_sumo.policies.base import register
+from marvel_sumo.policies.compiled import kernel
 from marvel_sumo.policies.let import optimistic_table
 from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
@@ -179,14 +179,9 @@ def _learn(q: np.ndarray, all_bins: np.ndarray, is_open: np.ndarray, decay: np.n
     return q
 
 
-@functools.cache
 def _compiled_learn():
-    """`pql_learn.learn` (imported on first use: numba is slow to import), or None."""
-    try:
-        from marvel_sumo.policies.pql_learn import learn
-    except ImportError:
-        return None
-    return learn
+    """`pql_learn.learn`, or None without numba."""
+    return kernel("pql_learn", "learn")
 
 
 def _binned_backup(flat_value: np.ndarray, head_base: np.ndarray, bins: np.ndarray,

@@ -30,7 +30,6 @@ unknown uncertain edges are open (p-blind) or open with p_e (p-aware).
 
 from __future__ import annotations
 
-import functools
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,6 +37,7 @@ import scipy.sparse as sp
 from scipy.sparse.csgraph import dijkstra
 
 from marvel_sumo.engine.knowledge import OPEN, Knowledge
+from marvel_sumo.policies.compiled import kernel
 from marvel_sumo.policies.lru import LRU
 from marvel_sumo.policies.time_grid import BinnedCosts
 from marvel_sumo.scenario.model import Scenario
@@ -136,15 +136,9 @@ def solve_sota(scenario: Scenario, costs: BinnedCosts, destination: int, horizon
     return SotaTable(destination=destination, value=value, used=used_mask, kept=keep)
 
 
-@functools.cache
 def _compiled_sweep():
-    """`sota_sweep.sweep` (imported on first use: numba is slow to import), or None without
-    numba."""
-    try:
-        from marvel_sumo.policies.sota_sweep import sweep
-    except ImportError:
-        return None
-    return sweep
+    """`sota_sweep.sweep`, or None without numba."""
+    return kernel("sota_sweep", "sweep")
 
 
 def _sweep(flat: np.ndarray, horizon: int, n: int, n_nodes: int, tolerance: float,
