@@ -6,6 +6,8 @@ import numpy as np
 
 from marvel_sumo.network.road import RoadNetwork
 from marvel_sumo.network.tntp import LinkTable
+from marvel_sumo.engine import Knowledge
+from marvel_sumo.engine.observation import Observation, TeamView
 from marvel_sumo.scenario.model import CostModel, Robot, Scenario, UncertainSpec
 
 
@@ -46,3 +48,19 @@ def random_scenario(seed: int, nodes: int = 7, robots: int = 2) -> Scenario:
         team.append(Robot(id=str(i), origin=o, destination=d,
                           budget=1.1 * base.let_time(o, d), weight=float(weights[i])))
     return base.with_robots(tuple(team))
+
+
+def at_node_10(scenario, time: float = 1.0) -> Observation:
+    """Robot A standing at node 10 at ``time``; B on its way 1 -> 2; nothing revealed yet."""
+    net = scenario.network
+    team = TeamView(scenario)
+    a, b = 0, 1
+    team.node[a] = net.index(10)
+    team.since[a] = time
+    team.next_node[b] = net.index(2)
+    team.status[b] = "moving"
+    knowledge = Knowledge(scenario.p)
+    choices = net.out_of(net.index(10))
+    return Observation(scenario=scenario, robot=a, node=net.index(10), time=time,
+                       knowledge=knowledge, team=team, choices=choices,
+                       path=(net.index(9), net.index(10)))

@@ -4,27 +4,12 @@ from __future__ import annotations
 
 import numpy as np
 
+from helpers import at_node_10
+
 from marvel_sumo.engine import GraphEngine, Knowledge
-from marvel_sumo.engine.observation import Observation, TeamView
 from marvel_sumo.marvel.rollout import TeamRollout
 from marvel_sumo.policies.base import PolicySpec
 from marvel_sumo.policies.expert import Expert, ToGoCache
-
-
-def _at_node_10(scenario, time: float = 1.0) -> Observation:
-    """Robot A standing at node 10 at ``time``; B on its way 1 -> 2; nothing revealed yet."""
-    net = scenario.network
-    team = TeamView(scenario)
-    a, b = 0, 1
-    team.node[a] = net.index(10)
-    team.since[a] = time
-    team.next_node[b] = net.index(2)
-    team.status[b] = "moving"
-    knowledge = Knowledge(scenario.p)
-    choices = net.out_of(net.index(10))
-    return Observation(scenario=scenario, robot=a, node=net.index(10), time=time,
-                       knowledge=knowledge, team=team, choices=choices,
-                       path=(net.index(9), net.index(10)))
 
 
 def test_to_go_moments_match_the_path(b_first):
@@ -44,7 +29,7 @@ def test_rollout_expert_detours_when_b_matters_and_not_when_a_does(b_first, a_fi
     for scenario, detour in ((b_first, True), (a_first, False)):
         expert = TeamRollout(samples=64)
         expert.reset(scenario, 0)
-        obs = _at_node_10(scenario)
+        obs = at_node_10(scenario)
         edge = expert.decide(obs)
         assert (int(scenario.network.node_ids[scenario.network.head[edge]]) == 13) is detour
 
@@ -62,5 +47,5 @@ def test_experts_choose_open_out_edges(b_first):
 def test_paper_expert_scores_are_on_the_team_scale(b_first):
     expert = Expert(beta=0.0)
     expert.reset(b_first, 0)
-    scores = expert.scores(_at_node_10(b_first))
+    scores = expert.scores(at_node_10(b_first))
     assert np.all((scores >= 0) & (scores <= 1))

@@ -105,6 +105,11 @@ class TeamRollout:
 
     def values(self, obs: Observation) -> np.ndarray:
         """Mean team score of each choice over the sampled worlds, by its best continuation."""
+        return self.outcomes(obs)[1].sum(axis=3).mean(axis=2).max(axis=0)
+
+    def outcomes(self, obs: Observation) -> tuple[list[int], np.ndarray]:
+        """The continuations tried (−1 = LET, then the scout targets) and every robot's score
+        λ_j·1[on time] in each: ``X[t, c, m, j]`` for continuation t, choice c, world m."""
         s = obs.scenario
         rng = np.random.default_rng([self._seed, obs.robot, len(obs.path), 17])
         unknown = np.flatnonzero(obs.knowledge.state == UNKNOWN)
@@ -112,31 +117,31 @@ class TeamRollout:
         draws = stratified_uniforms(rng, (self.samples, len(s.robots), len(s.mu)))
         costs = s.travel_time.quantile(s.mu, s.sigma, draws)
         targets = [-1] + self.scout_targets(obs)
-        total = np.zeros((len(targets), len(obs.choices)))
+        scores = np.zeros((len(targets), len(obs.choices), self.samples, len(s.robots)))
         for m in range(self.samples):
             is_open = obs.knowledge.state != CLOSED
             is_open[unknown] = opens[m]
             for t, via in enumerate(targets):
                 for c, edge in enumerate(obs.choices):
-                    total[t, c] += self._simulate(obs, int(edge), is_open, costs[m], via)
-        return total.max(axis=0) / self.samples
+                    scores[t, c, m] = self._simulate(obs, int(edge), is_open, costs[m], via)
+        return targets, scores
 
     def _simulate(self, obs: Observation, first: int, is_open: np.ndarray, cost: np.ndarray,
-                  via: int = -1) -> float:
+                  via: int = -1) -> list[float]:
         """One rollout from the state ``obs`` sees, robot ``obs.robot`` taking ``first`` (and
-        then heading for ``via`` first, when given)."""
+        then heading for ``via`` first, when given): each robot's λ_j·1[on time]."""
         s = obs.scenario
         net = s.network
         team = obs.team
         state = obs.knowledge.state.copy()
         closed = list(obs.knowledge.closed_key)
         closed_key = obs.knowledge.closed_key
-        score = 0.0
+        score = [0.0] * len(s.robots)
         scored = [False] * len(s.robots)
         events: list[tuple[float, int, int]] = []
         for j, robot in enumerate(s.robots):
             if team.status[j] == ARRIVED:
-                score += robot.weight * (team.since[j] <= robot.budget)
+                score[j] += robot.weight * (team.since[j] <= robot.budget)
             elif team.status[j] == FAILED:
                 continue
             elif j == obs.robot:
@@ -155,7 +160,7 @@ class TeamRollout:
             robot = s.robots[j]
             if node == robot.destination:
                 if not scored[j]:
-                    score += robot.weight * (now <= robot.budget)
+                    score[j] += robot.weight * (now <= robot.budget)
                 continue
             out = net.out_of(node)
             new = out[state[out] == UNKNOWN]
@@ -196,7 +201,7 @@ class TeamRollout:
             if target == robot.destination and not scored[j] and \
                     not (state[tree.path(net, head)] == UNKNOWN).any():
                 scored[j] = True
-                score += robot.weight * float(path_on_time(
+                score[j] += robot.weight * float(path_on_time(
                     robot.budget - now, total[best], s.sigma[edge] ** 2 + tree.var[head]))
             steps[j] += 1
             heapq.heappush(events, (now + cost[j, edge], j, head))

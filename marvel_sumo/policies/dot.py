@@ -31,9 +31,10 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from marvel_sumo.engine.observation import Observation
+from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
 from marvel_sumo.network.paths import follow_path
 from marvel_sumo.policies.base import register
+from marvel_sumo.policies.expert import robot_state
 from marvel_sumo.policies.let import optimistic_table
 from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
@@ -83,12 +84,53 @@ class DOT:
         plan = self._current.get(obs.robot)
         if plan is not None and plan.still_valid(obs.scenario, obs.knowledge, visited):
             return plan.table
-        step = max(1, horizon // _HORIZON_STEPS)
-        r = self._grid.bins(obs.remaining)
-        bins = min(horizon, step * max(1, -(-(r + 1) // step)))
-        plan = self._tables.aware(obs.destination, bins, obs.node, obs.knowledge, visited)
+        plan = self.plan(obs.destination, obs.node, self._grid.bins(obs.remaining),
+                         obs.knowledge, visited)
         self._current[obs.robot] = plan
         return plan.table
+
+    def plan(self, destination: int, node: int, r: int, knowledge, visited: set[int]
+             ) -> AwarePlan:
+        """The p-aware plan of a robot at ``node`` heading to ``destination`` with r ≥ 0 bins
+        left (solved for r rounded up to an eighth of the horizon, so plans are shared)."""
+        horizon, _ = self._horizon[destination]
+        step = max(1, horizon // _HORIZON_STEPS)
+        bins = min(horizon, step * max(1, -(-(r + 1) // step)))
+        return self._tables.aware(destination, bins, node, knowledge, visited)
+
+    def value_at(self, destination: int, node: int, tau: float, knowledge,
+                 visited: set[int] = frozenset()) -> float:
+        """J: the on-time probability of a robot at ``node`` with τ left, acting alone by DOT
+        (p-aware) on ``knowledge`` (anything with a ``revealed_key``)."""
+        r = self._grid.bins(tau)
+        if r < 0:
+            return 0.0
+        if node == destination:
+            return 1.0
+        table = self.plan(destination, node, r, knowledge, visited).table
+        return float(table.value[node, min(r, table.horizon)])
+
+    @property
+    def grid(self) -> TimeGrid:
+        return self._grid
+
+    @property
+    def costs(self) -> BinnedCosts:
+        return self._tables.costs
+
+    def robot_value(self, obs: Observation, j: int) -> float:
+        """J of robot ``j`` of ``obs``'s team acting alone with DOT from where it next decides
+        (its node, or the head of its edge at its expected arrival), on the team's knowledge;
+        the arrived score for a robot that arrived, 0 for one that failed."""
+        s = obs.scenario
+        robot = s.robots[j]
+        status = obs.team.status[j]
+        if status == ARRIVED:
+            return float(obs.team.since[j] <= robot.budget)
+        if status == FAILED:
+            return 0.0
+        node, t = robot_state(obs, j)
+        return self.value_at(robot.destination, node, robot.budget - t, obs.knowledge)
 
     def edge_values(self, obs: Observation, edges: np.ndarray, r: int) -> np.ndarray:
         """The on-time probability of each of ``edges`` (out-edges of ``obs.node``) with r bins."""
@@ -98,17 +140,26 @@ class DOT:
         return np.array([table.edge_value(self._tables.costs, int(e), int(head[e]), r)
                          for e in edges])
 
-    def best_edge(self, obs: Observation, edges: np.ndarray, r: int) -> int:
-        """The edge of ``edges`` with the highest value; ties and all-zero go to the LET choice."""
-        values = self.edge_values(obs, edges, r)
+    def best_edge(self, obs: Observation, edges: np.ndarray, r: int,
+                  values: np.ndarray | None = None) -> int:
+        """The edge of ``edges`` with the highest value (``values``, when already computed);
+        ties and all-zero go to the LET choice."""
+        if values is None:
+            values = self.edge_values(obs, edges, r)
         best = values.max()
         top = edges[values >= best - _TIE] if best > 0 else edges
         return self._let.best_choice(top, optimistic_table(self._let, obs))[0]
 
+    def choose(self, obs: Observation) -> tuple[np.ndarray, int]:
+        """The on-time probability of each of ``obs.choices`` and the edge DOT takes."""
+        r = self._grid.bins(obs.remaining)
+        values = self.edge_values(obs, obs.choices, r)
+        return values, self.best_edge(obs, obs.choices, r, values)
+
     def decide(self, obs: Observation) -> int:
         if len(obs.choices) == 1:
             return int(obs.choices[0])
-        return self.best_edge(obs, obs.choices, self._grid.bins(obs.remaining))
+        return self.choose(obs)[1]
 
 
 @register("dot-path", "DOT, the paper's fixed-path form: follow U with mean costs, re-plan on closure")
