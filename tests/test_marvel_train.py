@@ -17,7 +17,7 @@ from marvel_sumo.marvel.policy import MarvelPolicy
 from marvel_sumo.marvel.train import model_card, train
 from marvel_sumo.policies.base import PolicySpec
 
-SCOUT_SEEDS = (509, 511)  # train-split scout missions where the rollout expert detours
+SCOUT_SEEDS = (628, 603)  # train-split scout missions where the teacher detours and DOT does not
 SMALL = dict(dim=16, hidden=32, layers=2, expert_samples=16, eval_episodes=0, seed=3)
 
 
@@ -89,8 +89,8 @@ def _detour_share(policy, jobs, episodes=40):
 
 @pytest.mark.slow
 def test_short_training_on_scout_missions_raises_the_detour_share(tmp_path, networks_dir):
-    """The mechanism the shipped policies rely on: trained on scout missions (with the rollout
-    expert's labels), the scout learns to pass the tail of the edge it can reveal."""
+    """The mechanism the shipped policies rely on: trained on scout missions (with the
+    DOT-rollout teacher's labels), the scout learns to pass the tail of the edge it can reveal."""
     from marvel_sumo.network import open_network
     from marvel_sumo.scenario import Scenario
     from marvel_sumo.scenario.missions import mission_and_situation
@@ -103,7 +103,7 @@ def test_short_training_on_scout_missions_raises_the_detour_share(tmp_path, netw
         scenario, situation = mission_and_situation(base, "scout", seed, split=TRAIN)
         missions.append(scenario)
         jobs.append((scenario, int(base.network.tail[situation.edge])))
-    config = TrainConfig(episodes=60, teams="scenario", **{**SMALL, "expert_samples": 8})
+    config = TrainConfig(episodes=150, teams="scenario", **{**SMALL, "expert_samples": 8})
     torch.manual_seed(config.seed)
     card = model_card(config, missions, 16 + len(NODE_FEATURES), "", {}, 0, 0)
     before = _detour_share(MarvelPolicy.from_model(build_model(card).eval(), card), jobs)

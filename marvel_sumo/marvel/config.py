@@ -9,6 +9,10 @@ from marvel_sumo.errors import MarvelError
 from marvel_sumo.validate import SEED_LIMIT, check_fields, ranged
 
 
+#: The teachers training can imitate (`marvel_sumo.marvel.train.make_expert`).
+EXPERTS = ("dot-rollout", "rollout", "paper")
+
+
 @dataclass
 class TrainConfig:
     """Everything a training run depends on (saved in the model card)."""
@@ -22,9 +26,14 @@ class TrainConfig:
     pg_weight: float = ranged(1.0, 0) # w_PG: policy-gradient term
     # β of the reveal bonus −β·Δ𝓗 (0 = "no entropy" ablation)
     entropy_weight: float = ranged(0.05, 0)
-    expert: str = "rollout"           # "rollout" (team rollouts) or "paper" (one-step lookahead)
+    # "dot-rollout" (DOT overruled by team rollouts), "rollout" (team rollouts) or "paper"
+    # (the paper's one-step lookahead)
+    expert: str = "dot-rollout"
     expert_samples: int = ranged(24, 1)  # sampled worlds per rollout-expert decision
     expert_scouts: int = ranged(1, 0)  # scout continuations of the rollout expert
+    # cross-entropy weight of the labels where the dot-rollout teacher departs from DOT (rare
+    # decisions where the team gains; weight 1 lets "follow DOT" drown them)
+    departure_weight: float = ranged(10.0, 0)
     # share of the decisions at stake the expert labels
     label_rate: float = ranged(1.0, 0, 1, low_open=True)
     expert_mix: float = ranged(0.5, 0, 1)  # initial chance that the expert's choice is executed
@@ -52,8 +61,9 @@ class TrainConfig:
         if self.hidden % self.heads:
             raise MarvelError(f"option --hidden ({self.hidden}) must be a multiple of --heads "
                               f"({self.heads})")
-        if self.expert not in ("rollout", "paper"):
-            raise MarvelError(f"expert must be 'rollout' or 'paper', got {self.expert!r}")
+        if self.expert not in EXPERTS:
+            raise MarvelError(f"expert must be one of {', '.join(EXPERTS)}, got "
+                              f"{self.expert!r}")
         if self.teams not in ("random", "scenario"):
             raise MarvelError(f"teams must be 'random' or 'scenario', got {self.teams!r}")
         if self.missions not in ("random", "scout", "mirror", "mixed"):

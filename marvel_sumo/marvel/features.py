@@ -28,7 +28,13 @@ by λ_j·(1 − p_x)), the value to teammate j of learning early that x is close
 the lead ℓ_x(e) = (t_j(a) − t_i(a via e)) / T_i of the deciding robot over j at a (how early
 the reveal comes), and the deciding robot's own cost of passing a, c_x(e) = λ_i · (V_i(e, then
 LET) − V_i(e, then a, then LET)). The choice features are ``scout_gain`` = max_x g_x·S(ℓ/0.05),
-``scout_lead`` = ℓ of that x and ``scout_cost`` = c of that x. A checkpoint's card lists the
+``scout_lead`` = ℓ of that x and ``scout_cost`` = c of that x.
+
+DOT features (per choice, added so the network can see what a p-aware planner sees): the
+robot's own on-time probability through e when it acts optimally alone with every unknown edge
+open with its p_e, revealed on arrival — the p-aware DOT value Σ_k q_e[k]·J[w, r − k]
+(`marvel_sumo.policies.sota_table`) — as ``dot_value``, and ``dot_choice`` = 1 for DOT's pick.
+They cost one DOT table per robot and knowledge ahead (cached). A checkpoint's card lists the
 features it was trained with; the builder serves exactly those (older cards: without these).
 
 Receptive field: after L message-passing layers the representation of the current node u and of
@@ -48,6 +54,7 @@ import torch
 
 from marvel_sumo.engine.knowledge import CLOSED, OPEN, UNKNOWN
 from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
+from marvel_sumo.policies.dot import DOT
 from marvel_sumo.policies.expert import ToGoCache, on_time_surrogate, path_value, robot_state
 from marvel_sumo.scenario.model import Scenario
 
@@ -56,7 +63,8 @@ NODE_FEATURES = ("ego_here", "ego_destination", "others_here", "others_destinati
                  "reveal_for_others", "ego_weight", "others_surrogate")
 EDGE_FEATURES = ("mu", "sigma", "p", "unknown", "open", "closed", "forward")
 CHOICE_FEATURES = ("mu", "sigma", "surrogate", "slack", "let_choice", "reveal_entropy",
-                   "reveal_for_others", "scout_gain", "scout_lead", "scout_cost")
+                   "reveal_for_others", "scout_gain", "scout_lead", "scout_cost",
+                   "dot_value", "dot_choice")
 #: Unknown teammate edges the scout features look at, per decision.
 SCOUT_EDGES = 3
 _CAP = 3.0  # cost-to-go in budgets, capped (unreachable nodes get the cap)
@@ -105,6 +113,15 @@ class FeatureBuilder:
                                         shape=(net.num_nodes, net.num_nodes))
         self._entropy = binary_entropy(scenario.p)
         self._forward = np.concatenate([np.ones(net.num_edges), np.zeros(net.num_edges)])
+        self._dot = DOT() if "dot_value" in choice_features or "dot_choice" in choice_features \
+            else None
+        self._dot_serves: Scenario | None = None
+
+    def reset(self, scenario: Scenario, seed: int) -> None:
+        """A new episode of ``scenario`` (the DOT features' tables depend on its budgets)."""
+        if self._dot is not None:
+            self._dot.reset(scenario, seed)
+            self._dot_serves = scenario
 
     @property
     def node_dim(self) -> int:
@@ -186,7 +203,8 @@ class FeatureBuilder:
         scout = self._scout(obs, scouted, own, heads)
         choice_attr = np.stack([s.mu[choices] / budget, s.sigma[choices] / budget, own,
                                 np.clip(z_choice / 4, -2, 2), let, unknown_out[heads],
-                                reveal_for_others[heads], *scout], axis=1)
+                                reveal_for_others[heads], *scout, *self._dot_features(obs)],
+                               axis=1)
         choice_attr = choice_attr[:, self._choice_columns]
         inside = self.ball(obs.node)
         local = np.full(n, -1, dtype=np.int64)
@@ -201,6 +219,15 @@ class FeatureBuilder:
                              choice_heads=torch.from_numpy(local[heads]),
                              choice_attr=torch.from_numpy(choice_attr.astype(np.float32)),
                              context=torch.from_numpy(x.mean(axis=0)))
+
+    def _dot_features(self, obs: Observation) -> tuple[np.ndarray, np.ndarray]:
+        """``dot_value`` and ``dot_choice`` per choice (module docstring)."""
+        if self._dot is None:
+            return np.zeros(len(obs.choices)), np.zeros(len(obs.choices))
+        if self._dot_serves is not obs.scenario:  # built without `reset` (tests, tools)
+            self.reset(obs.scenario, 0)
+        values, edge = self._dot.choose(obs)
+        return values, (obs.choices == edge).astype(float)
 
     def _scout(self, obs: Observation, scouted: list, own: np.ndarray, heads: np.ndarray
                ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -120,6 +120,7 @@ class MarvelPolicy:
             self._builder = FeatureBuilder(scenario, self._embedding,
                                            hops=self.card["model"]["layers"] + 1,
                                            choice_features=choice_features(self.card))
+        self._builder.reset(scenario, seed)
         if self.sample:
             self._generator = torch.Generator().manual_seed(int(seed) & ((1 << 63) - 1))
 

@@ -5,8 +5,10 @@ team, a scout mission or a mirror mission, `marvel_sumo.scenario.missions`, in t
 ``missions = "mixed"``; or the scenario's own team), runs it on the graph engine with every
 robot driven by the network, and records at each decision with more than one choice:
 
-- the expert's choice a* (the team rollout expert, or the paper's one-step expert) — the
-  cross-entropy target, L_CE = −log π(a* | s)                                        (eq. 15);
+- the expert's choice a* (by default the DOT-rollout teacher, `marvel_sumo.marvel.teacher`:
+  DOT for the robot's own route, overruled by the team rollout where a teammate gains; or the
+  team rollout alone, or the paper's one-step expert) — the cross-entropy target,
+  L_CE = −log π(a* | s)                                                                (eq. 15);
 - the executed choice a, drawn from π (or, with probability ``expert_mix`` decaying to 0 over
   the first half of training, the expert's choice: the "expert-augmented" rollouts);
 - the team's sigmoid on-time surrogate Φ_team(s) = Σ_j λ_j S(z_j)·P_j            (eq. 17–18)
@@ -53,6 +55,7 @@ from marvel_sumo.marvel.features import (CHOICE_FEATURES, EDGE_FEATURES, NODE_FE
                                          FeatureBuilder)
 from marvel_sumo.marvel.policy import MarvelPolicy, limit_threads
 from marvel_sumo.marvel.rollout import TeamRollout
+from marvel_sumo.marvel.teacher import DotRollout
 from marvel_sumo.scenario.missions import mission
 from marvel_sumo.scenario.split import HELD_OUT, TRAIN
 from marvel_sumo.policies.base import PolicySpec
@@ -73,6 +76,7 @@ class _Step:
     on_policy: bool
     potential: float
     reveal: float
+    weight: float = 1.0  # of its cross-entropy term (`TrainConfig.departure_weight`)
 
 
 @dataclass
@@ -84,6 +88,7 @@ class _Learner:
     expert: object
     mix: float = 0.0
     label_rate: float = 1.0
+    departure_weight: float = 1.0
     label: bool = True  # ask the expert (False: no cross-entropy and no expert actions)
     name: str = "marvel-train"
     steps: list[_Step] = field(default_factory=list)
@@ -92,6 +97,7 @@ class _Learner:
 
     def reset(self, scenario: Scenario, seed: int) -> None:
         self.expert.reset(scenario, seed)
+        self.builder.reset(scenario, seed)
         self.steps = []
         self.rng = np.random.default_rng([seed, _TRAIN_STREAM])
         self.generator = torch.Generator().manual_seed(int(seed) & _SEED_MASK)
@@ -102,6 +108,7 @@ class _Learner:
             return int(choices[0])
         log_prob = F.log_softmax(self.model(self.builder.build(obs)), dim=0)
         target = self._label(obs) if self.label else 0
+        departed = self.label and bool(getattr(self.expert, "departed", False))
         if self.label and target is not None and self.rng.random() < self.mix:
             action, on_policy = target, False
         else:
@@ -109,6 +116,7 @@ class _Learner:
             on_policy = True
         s = obs.scenario
         self.steps.append(_Step(log_prob=log_prob, action=action, target=target,
+                                weight=self.departure_weight if departed else 1.0,
                                 on_policy=on_policy,
                                 potential=team_surrogate(obs, self.builder.tables),
                                 reveal=reveal_entropy(s, obs.knowledge.state,
@@ -136,6 +144,9 @@ class _Learner:
                 node, _ = robot_state(obs, j)
                 at_stake = bool(tables.get(robot.destination, k).log_p[node] < 0)
         if not at_stake:
+            settled = getattr(self.expert, "settled", None)
+            if settled is not None:
+                return int(np.flatnonzero(obs.choices == settled(obs))[0])
             return int(np.argmax(choice_values(obs, tables, "normal")))
         if self.rng.random() >= self.label_rate:
             return None
@@ -147,7 +158,7 @@ def _losses(steps: list[_Step], score: float, config: TrainConfig
     """Sums of L_CE and L_PG over one episode's steps (eq. 15–20)."""
     if not steps:
         return None, None
-    labelled = [-s.log_prob[s.target] for s in steps if s.target is not None]
+    labelled = [-s.weight * s.log_prob[s.target] for s in steps if s.target is not None]
     ce = sum(labelled) if labelled else None
     pg_terms = [-(score - s.potential - config.entropy_weight * s.reveal) * s.log_prob[s.action]
                 for s in steps if s.on_policy]
@@ -212,12 +223,16 @@ def training_schedule(config: TrainConfig) -> dict:
                              "the scouted edge)"})
     return {
         "missions": missions,
-        "expert": (f"rollout, {config.expert_samples} worlds, {config.expert_scouts} scout "
-                   "continuations" if config.expert == "rollout" else "paper one-step"),
+        "expert": ("paper one-step" if config.expert == "paper" else
+                   f"{config.expert}, {config.expert_samples} worlds, {config.expert_scouts} "
+                   "scout continuations"),
         "imitation": (f"DAgger: the expert labels the learner's own states ({config.label_rate:g}"
                       " of the decisions at stake); its action is executed with probability "
                       f"{config.expert_mix:g} decaying linearly to 0 at episode "
-                      f"{config.episodes // 2}"),
+                      f"{config.episodes // 2}"
+                      + (f"; labels where the teacher departs from DOT weigh "
+                         f"{config.departure_weight:g}" if config.expert == "dot-rollout"
+                         else "")),
         "policy_gradient": f"eq. 16-20, w_PG {config.pg_weight:g}, beta {config.entropy_weight:g}",
         "optimiser": f"Adam lr {config.lr:g} x{config.lr_decay:g} every {config.decay_every} "
                      f"updates of {config.batch} episodes",
@@ -226,8 +241,11 @@ def training_schedule(config: TrainConfig) -> dict:
 
 
 def make_expert(config: TrainConfig):
-    return (TeamRollout(samples=config.expert_samples, scouts=config.expert_scouts)
-            if config.expert == "rollout" else Expert())
+    if config.expert == "dot-rollout":
+        return DotRollout(samples=config.expert_samples, scouts=config.expert_scouts)
+    if config.expert == "rollout":
+        return TeamRollout(samples=config.expert_samples, scouts=config.expert_scouts)
+    return Expert()
 
 
 def evaluate_policy(policy, scenarios: Sequence[Scenario], config: TrainConfig) -> dict:
@@ -302,7 +320,7 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
         resumed = [*previous.get("resumed_with", []), resume_command]
         log.info("resuming %s at episode %d", output, started_episode)
     learner = _Learner(model=model, builder=builder, expert=make_expert(config),
-                       label_rate=config.label_rate)
+                       label_rate=config.label_rate, departure_weight=config.departure_weight)
     engine = GraphEngine()
     recent = deque(maxlen=100)
     loss_ema = None
