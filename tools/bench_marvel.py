@@ -39,7 +39,7 @@ from marvel_sumo.network import open_network  # noqa: E402
 from marvel_sumo.policies.base import CLAIRVOYANT, PolicySpec, available  # noqa: E402
 from marvel_sumo.scenario import Scenario, load_scenario, random_team  # noqa: E402
 
-BASELINES = ("let", "reliable", "hop", "expert", "rollout")
+BASELINES = ("let", "reliable", "hop", "expert", "dot", "rollout", "dot-rollout")
 _HELDOUT_STREAM = 4242
 
 
@@ -81,7 +81,8 @@ def latency(args) -> None:
         if not Path(checkpoint).is_file():
             checkpoint = "policy/SiouxFalls.pt"
         print(f"{name}: policy {checkpoint}")
-        timed = _Timed(PolicySpec("marvel", {"checkpoint": checkpoint}).build())
+        timed = _Timed(PolicySpec("marvel", {"checkpoint": checkpoint,
+                                             "allow_other_network": True}).build())
         engine = GraphEngine()
         started = time.perf_counter()
         for k in range(args.episodes):

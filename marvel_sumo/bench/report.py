@@ -276,13 +276,13 @@ def _mission_table(kind: str, by_network: dict) -> str:
         out.append(f"| {m} | " + " | ".join(
             _fmt(estimate(list(by_network[n].get(m, {}).values())))
             + _partial(len(by_network[n].get(m, {})), full[n]) for n in networks) + " |")
-    rows = {"MARVEL − best baseline (paired)": [], "MARVEL − rollout (paired)": [],
-            "MARVEL − let (paired)": []}
+    rows = {"MARVEL − best baseline (paired)": [], "MARVEL − dot-rollout (paired)": [],
+            "MARVEL − rollout (paired)": [], "MARVEL − let (paired)": []}
     for n in networks:
         table = by_network[n]
         scored = [(estimate(list(table[m].values())).mean, m) for m in BASELINES if m in table]
         best = max(scored)[1] if scored else None
-        for label, other in zip(rows, (best, "rollout", "let")):
+        for label, other in zip(rows, (best, "dot-rollout", "rollout", "let")):
             ok = MARVEL in table and other in table
             rows[label].append(_fmt(paired(table[MARVEL], table[other]), True)
                                + (f" vs {other}" if other == best else "") if ok else "–")

@@ -24,7 +24,7 @@ PAPER_NETWORKS = ("SiouxFalls", "Berlin-Friedrichshain", "Anaheim", "Winnipeg")
 #: The paper's baselines and ours: the methods MARVEL is compared with ("best baseline").
 BASELINES = ("let", "pi_tau", "reliable", "dot", "dot-path", "fma", "pql", "rao", "ddp", "hop")
 #: MARVEL's teachers: reported, but not counted as baselines.
-EXPERTS = ("expert", "rollout")
+EXPERTS = ("expert", "rollout", "dot-rollout")
 MARVEL = "marvel"
 ALL_POLICIES = (*BASELINES, *EXPERTS, MARVEL, CLAIRVOYANT)
 LEARNED = ("marvel",)
@@ -51,15 +51,20 @@ OTHER_SIZE = NetworkSize(20, 6, 3)
 #: `DEFAULT_EPISODES` of the illustrative ones): on SiouxFalls they trail the leaders or
 #: (rollout, a teacher) cost the most. Their paired differences use the common
 #: episodes (episode seeds are a prefix: episode k is the same in a 50- and a 200-episode cell).
-SCREENED = ("pi_tau", "fma", "dot-path", "pql", "rao", "ddp", "rollout")
+SCREENED = ("pi_tau", "fma", "dot-path", "pql", "rao", "ddp", "rollout", "dot-rollout")
 #: Options the suite runs a policy with. `rollout` runs as the larger networks' training
 #: teacher (8 sampled worlds, one scout continuation) rather than its 32-world default, which
 #: costs ~20 s per Winnipeg scout-mission episode.
-POLICY_OPTIONS = {"rollout": {"samples": 8, "scouts": 1}}
+POLICY_OPTIONS = {"rollout": {"samples": 8, "scouts": 1},
+                  "dot-rollout": {"samples": 16, "scouts": 1}}
 #: `rollout` (a teacher, not a baseline) runs only on these networks (and the illustrative
 #: scenarios): on Berlin-Friedrichshain's teams it wanders to the step limit (~50 s per
 #: episode), on its and Winnipeg's scout missions one cell takes 5–15 minutes.
 ROLLOUT_NETWORKS = ("SiouxFalls", "Anaheim")
+#: `dot-rollout` (the shipped policies' teacher, with SiouxFalls' training options) runs only on
+#: these networks (and the illustrative scenarios): its rollouts drive DOT, whose p-aware tables
+#: are re-solved per sampled world — cheap on SiouxFalls, up to seconds per Winnipeg decision.
+TEACHER_NETWORKS = ("SiouxFalls",)
 ABLATIONS = Path(__file__).resolve().parents[2] / "policy" / "ablations"
 
 
@@ -78,6 +83,7 @@ class SuiteConfig:
         mirrors: mirror missions per network (a robot should not detour).
         policies: the methods.
         rollout_networks: the networks `rollout` runs on (besides the illustrative scenarios).
+        teacher_networks: the networks `dot-rollout` runs on (besides the illustrative ones).
         tfs: robot A's budget factors.
         seed: the suite seed the teams and missions are drawn from.
         illustrative_episodes: episodes per illustrative cell (0: leave them out).
@@ -100,6 +106,7 @@ class SuiteConfig:
     mirrors: int | None = None
     policies: tuple[str, ...] = ALL_POLICIES
     rollout_networks: tuple[str, ...] = ROLLOUT_NETWORKS
+    teacher_networks: tuple[str, ...] = TEACHER_NETWORKS
     tfs: tuple[float, ...] = TF_VALUES
     seed: int = 0
     illustrative_episodes: int = 4000
@@ -158,8 +165,10 @@ def suite_cells(config: SuiteConfig) -> list[Cell]:
 
 
 def _runs(config: SuiteConfig, name: str, case: Case) -> bool:
-    """Whether policy ``name`` runs on ``case`` (`rollout` only on `rollout_networks`)."""
-    return name != "rollout" or case.network in config.rollout_networks
+    """Whether policy ``name`` runs on ``case`` (`rollout` only on `rollout_networks`,
+    `dot-rollout` only on `teacher_networks`)."""
+    only = {"rollout": config.rollout_networks, "dot-rollout": config.teacher_networks}
+    return name not in only or case.network in only[name]
 
 
 def _cell(case: Case, name: str, episodes: int, engine: str = GRAPH, engine_options=(),
