@@ -24,8 +24,8 @@ from marvel_sumo.policies.base import PolicySpec
 log = logging.getLogger(__name__)
 
 #: Relative seconds per episode-decision of each policy (SiouxFalls and Winnipeg, one core).
-POLICY_WEIGHT = {"pql": 40.0, "rollout": 60.0, "dot-rollout": 60.0, "marvel": 60.0, "dot": 10.0, "dot-path": 4.0,
-                 "hop": 4.0, "reliable": 3.0, "rao": 8.0, "oracle": 0.2}
+POLICY_WEIGHT = {"pql": 40.0, "rollout": 60.0, "dot-rollout": 60.0, "marvel": 60.0, "dot": 10.0,
+                 "dot-path": 4.0, "hop": 4.0, "reliable": 3.0, "rao": 8.0, "oracle": 0.2}
 NETWORK_WEIGHT = {"SiouxFalls": 1.0, "Berlin-Friedrichshain": 4.0, "Anaheim": 8.0,
                   "Winnipeg": 20.0}
 SUMO_WEIGHT = 2000.0

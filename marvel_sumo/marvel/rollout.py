@@ -67,6 +67,16 @@ class TeamRollout:
     _tables: ToGoCache | None = field(default=None, init=False, repr=False)
     _seed: int = field(default=0, init=False, repr=False)
 
+    @property
+    def tables(self) -> ToGoCache:
+        """The least-μ trees and to-go moments of the scenario it was reset for."""
+        return self._tables
+
+    @property
+    def seed(self) -> int:
+        """The episode's seed of the sampled worlds."""
+        return self._seed
+
     def reset(self, scenario: Scenario, seed: int) -> None:
         if self._tables is None or not self._tables.serves(scenario):
             self._tables = ToGoCache(scenario)

@@ -22,10 +22,10 @@ team rollout), in each of M sampled worlds (common random numbers, Latin-hypercu
 
 The value of e is the team score Σ_j λ_j·(that) averaged over the worlds, by its best
 continuation (a mean over the same worlds, never a per-world maximum): an estimate of "take e,
-then everyone drives DOT", so the teacher departs from DOT only where the team gains: it takes the best choice b when its paired gain over DOT's choice
-d exceeds ``confidence`` standard errors, and d otherwise. When no teammate still on its way has
-an unknown edge on its LET route, nothing robot i reveals changes a teammate's plan and the
-teacher is DOT outright.
+then everyone drives DOT", so the teacher departs from DOT only where the team gains: it takes
+the best choice b when its paired gain over DOT's choice d exceeds ``confidence`` standard
+errors, and d otherwise. When no teammate still on its way has an unknown edge on its LET
+route, nothing robot i reveals changes a teammate's plan and the teacher is DOT outright.
 """
 
 from __future__ import annotations
@@ -80,7 +80,7 @@ class DotRollout:
             self._rollout = TeamRollout(samples=self.samples, scouts=self.scouts)
         self._rollout.reset(scenario, seed)
         self._dot.reset(scenario, seed)
-        self._seed = self._rollout._seed
+        self._seed = self._rollout.seed
 
     def settled(self, obs: Observation) -> int:
         """The choice when nothing is at stake for the team: DOT's."""
@@ -89,7 +89,7 @@ class DotRollout:
 
     def teammates_at_stake(self, obs: Observation) -> bool:
         """Whether some teammate on its way has an unknown edge on its LET route."""
-        tables = self._rollout._tables
+        tables = self._rollout.tables
         for j, robot in enumerate(obs.scenario.robots):
             if j != obs.robot and obs.team.status[j] not in (ARRIVED, FAILED):
                 node, _ = robot_state(obs, j)
@@ -205,15 +205,16 @@ class DotRollout:
         return score
 
     def _toward(self, node: int, target: int, state: np.ndarray) -> int:
-        """The least-μ open out-edge of ``node`` toward ``target`` on what is known (−1: none)."""
-        s = self._rollout._tables.scenario
+        """The least-μ open out-edge of ``node`` toward ``target`` on the known graph (−1:
+        none)."""
+        s = self._rollout.tables.scenario
         net = s.network
         out = net.out_of(node)
         edges = out[state[out] != CLOSED]
         if not len(edges):
             return -1
         closed_key = tuple(np.flatnonzero(state == CLOSED).tolist())
-        tree = self._rollout._tables.tree(target, closed_key, state)
+        tree = self._rollout.tables.tree(target, closed_key, state)
         total = s.mu[edges] + tree.mu[net.head[edges]]
         best = int(np.argmin(total))
         return int(edges[best]) if np.isfinite(total[best]) else -1
@@ -221,7 +222,7 @@ class DotRollout:
     def _dot_choice(self, plan, j: int, node: int, r: int, state: np.ndarray) -> int:
         """Robot j's DOT choice at ``node`` by ``plan`` (−1: no open edge); ties and hopeless
         states go to the least-μ choice, as in `DOT.best_edge`."""
-        s = self._rollout._tables.scenario
+        s = self._rollout.tables.scenario
         net = s.network
         out = net.out_of(node)
         edges = out[state[out] == OPEN]
@@ -236,5 +237,5 @@ class DotRollout:
         if len(edges) == 1:
             return int(edges[0])
         closed_key = tuple(np.flatnonzero(state == CLOSED).tolist())
-        tree = self._rollout._tables.tree(s.robots[j].destination, closed_key, state)
+        tree = self._rollout.tables.tree(s.robots[j].destination, closed_key, state)
         return int(edges[int(np.argmin(s.mu[edges] + tree.mu[head]))])
