@@ -115,3 +115,29 @@ def test_p_aware_pql_and_fma_avoid_the_trap_their_p_blind_forms_take():
         aware.reset(s, 0)
         assert blind.decide(obs) == risky, name
         assert aware.decide(obs) == safe, name
+
+
+def test_prepared_plans_change_no_decision(b_first):
+    """`DOT.prepare` (the MARVEL features solve every robot's origin plan at reset, out of the
+    first decision's latency) leaves every decision as it was."""
+    from helpers import random_scenario
+    from marvel_sumo.engine import GraphEngine
+
+    plain, prepared = PolicySpec("dot").build(), PolicySpec("dot").build()
+
+    class Prepared:
+        name = "dot-prepared"
+
+        def reset(self, scenario, seed):
+            prepared.reset(scenario, seed)
+            prepared.prepare(scenario)
+
+        def decide(self, obs):
+            return prepared.decide(obs)
+
+    engine = GraphEngine()
+    for scenario in (b_first, random_scenario(4), random_scenario(9, nodes=9)):
+        for seed in range(25):
+            mine, theirs = (engine.run_episode(scenario, p, seed) for p in (Prepared(), plain))
+            assert [r.path for r in mine.robots] == [r.path for r in theirs.robots]
+            assert mine.team_sota == theirs.team_sota

@@ -121,6 +121,7 @@ class FeatureBuilder:
         """A new episode of ``scenario`` (the DOT features' tables depend on its budgets)."""
         if self._dot is not None:
             self._dot.reset(scenario, seed)
+            self._dot.prepare(scenario)
             self._dot_serves = scenario
 
     @property

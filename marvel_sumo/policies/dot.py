@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from marvel_sumo.engine.knowledge import Knowledge
 from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
 from marvel_sumo.network.paths import follow_path
 from marvel_sumo.policies.base import register
@@ -88,6 +89,18 @@ class DOT:
                          obs.knowledge, visited)
         self._current[obs.robot] = plan
         return plan.table
+
+    def prepare(self, scenario: Scenario) -> None:
+        """Solve every robot's plan from its origin now, before the episode's first decision
+        (p-aware only; the same plan the first decision would solve, so decisions do not
+        change: it moves the largest table solve out of the decision's latency)."""
+        if not self.p_aware:
+            return
+        knowledge = Knowledge(scenario.p)
+        for j, robot in enumerate(scenario.robots):
+            self._current[j] = self.plan(robot.destination, robot.origin,
+                                         self._grid.bins(robot.budget), knowledge,
+                                         {robot.origin})
 
     def plan(self, destination: int, node: int, r: int, knowledge, visited: set[int]
              ) -> AwarePlan:
