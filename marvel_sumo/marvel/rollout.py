@@ -47,6 +47,56 @@ def stratified_uniforms(rng: np.random.Generator, shape: tuple[int, ...]) -> np.
     return (strata + rng.random(shape)) / m
 
 
+def start_events(obs: Observation, first: int, cost: np.ndarray
+                 ) -> tuple[list[float], list[tuple[float, int, int]]]:
+    """The start of one rollout from the state ``obs`` sees, robot ``obs.robot`` taking
+    ``first``: each robot's score so far (λ_j·1[on time] for one that arrived) and the heap of
+    the others' next arrivals at a node, ``(time, robot, node)``, on the world's costs ``cost``."""
+    s = obs.scenario
+    net = s.network
+    team = obs.team
+    score = [0.0] * len(s.robots)
+    events: list[tuple[float, int, int]] = []
+    for j, robot in enumerate(s.robots):
+        if team.status[j] == ARRIVED:
+            score[j] += robot.weight * (team.since[j] <= robot.budget)
+        elif team.status[j] == FAILED:
+            continue
+        elif j == obs.robot:
+            events.append((obs.time + cost[j, first], j, int(net.head[first])))
+        elif team.next_node[j] >= 0:
+            edge = net.edge(int(team.node[j]), int(team.next_node[j]))
+            events.append((max(obs.time, team.since[j] + cost[j, edge]), j,
+                           int(team.next_node[j])))
+        else:
+            events.append((obs.time, j, int(team.node[j])))
+    heapq.heapify(events)
+    return score, events
+
+
+def reveal_at(scenario: Scenario, node: int, state: np.ndarray, is_open: np.ndarray,
+              closed_key: tuple[int, ...]) -> tuple[np.ndarray, tuple[int, ...]]:
+    """Arriving at ``node`` in a sampled world reveals its unknown out-edges (``state`` is
+    updated in place, by the engine's reveal rule): those edges and the new known-closed key."""
+    out = scenario.network.out_of(node)
+    new = out[state[out] == UNKNOWN]
+    if len(new):
+        state[new] = np.where(is_open[new], OPEN, CLOSED)
+        shut = new[~is_open[new]]
+        if len(shut):
+            closed_key = tuple(sorted((*closed_key, *(int(e) for e in shut))))
+    return new, closed_key
+
+
+def stops(scenario: Scenario, j: int, node: int, now: float, steps: int) -> bool:
+    """Whether robot j's rollout ends at ``node`` (failed): past 2·T_j, over 4·|V| steps, or
+    in a zone it may not pass through (the graph engine's rules)."""
+    net = scenario.network
+    robot = scenario.robots[j]
+    return now > _TIME_BOUND * robot.budget or steps >= 4 * net.num_nodes or \
+        bool(net.is_zone[node] and node != robot.origin)
+
+
 @dataclass
 class TeamRollout:
     """Rollout expert.
@@ -142,29 +192,11 @@ class TeamRollout:
         then heading for ``via`` first, when given): each robot's λ_j·1[on time]."""
         s = obs.scenario
         net = s.network
-        team = obs.team
         state = obs.knowledge.state.copy()
-        closed = list(obs.knowledge.closed_key)
         closed_key = obs.knowledge.closed_key
-        score = [0.0] * len(s.robots)
+        score, events = start_events(obs, first, cost)
         scored = [False] * len(s.robots)
-        events: list[tuple[float, int, int]] = []
-        for j, robot in enumerate(s.robots):
-            if team.status[j] == ARRIVED:
-                score[j] += robot.weight * (team.since[j] <= robot.budget)
-            elif team.status[j] == FAILED:
-                continue
-            elif j == obs.robot:
-                events.append((obs.time + cost[j, first], j, int(net.head[first])))
-            elif team.next_node[j] >= 0:
-                edge = net.edge(int(team.node[j]), int(team.next_node[j]))
-                events.append((max(obs.time, team.since[j] + cost[j, edge]), j,
-                               int(team.next_node[j])))
-            else:
-                events.append((obs.time, j, int(team.node[j])))
-        heapq.heapify(events)
         steps = [0] * len(s.robots)
-        max_steps = 4 * net.num_nodes
         while events:
             now, j, node = heapq.heappop(events)
             robot = s.robots[j]
@@ -172,17 +204,10 @@ class TeamRollout:
                 if not scored[j]:
                     score[j] += robot.weight * (now <= robot.budget)
                 continue
-            out = net.out_of(node)
-            new = out[state[out] == UNKNOWN]
-            if len(new):
-                state[new] = np.where(is_open[new], OPEN, CLOSED)
-                shut = new[~is_open[new]]
-                if len(shut):
-                    closed.extend(int(e) for e in shut)
-                    closed_key = tuple(sorted(closed))
-            if now > _TIME_BOUND * robot.budget or steps[j] >= max_steps or \
-                    (net.is_zone[node] and node != robot.origin):
+            _, closed_key = reveal_at(s, node, state, is_open, closed_key)
+            if stops(s, j, node, now, steps[j]):
                 continue
+            out = net.out_of(node)
             edges = out[state[out] == OPEN]
             if len(edges) == 0:
                 continue

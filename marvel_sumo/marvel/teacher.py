@@ -37,13 +37,13 @@ import numpy as np
 
 from marvel_sumo.engine.knowledge import CLOSED, OPEN, UNKNOWN
 from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
-from marvel_sumo.marvel.rollout import TeamRollout, stratified_uniforms
+from marvel_sumo.marvel.rollout import (TeamRollout, reveal_at, start_events, stops,
+                                        stratified_uniforms)
 from marvel_sumo.policies.dot import DOT
 from marvel_sumo.policies.expert import robot_state
 from marvel_sumo.scenario.model import Scenario
 from marvel_sumo.validate import ranged
 
-_TIME_BOUND = 2.0  # like the graph engine: a robot still travelling after 2·T_j has failed
 _TIE = 1e-12
 
 
@@ -138,53 +138,35 @@ class DotRollout:
         """One truncated rollout (steps 1–3 of the module docstring) in one sampled world."""
         s = obs.scenario
         net = s.network
-        team = obs.team
         i = obs.robot
         state = obs.knowledge.state.copy()
+        closed_key = obs.knowledge.closed_key
         revealed = dict(obs.knowledge.revealed_key)
         known = _Known(revealed)
-        score = 0.0
-        events: list[tuple[float, int, int]] = []
-        for j, robot in enumerate(s.robots):
-            if team.status[j] == ARRIVED:
-                score += robot.weight * (team.since[j] <= robot.budget)
-            elif team.status[j] == FAILED:
-                continue
-            elif j == i:
-                events.append((obs.time + cost[j, first], j, int(net.head[first])))
-            elif team.next_node[j] >= 0:
-                edge = net.edge(int(team.node[j]), int(team.next_node[j]))
-                events.append((max(obs.time, team.since[j] + cost[j, edge]), j,
-                               int(team.next_node[j])))
-            else:
-                events.append((obs.time, j, int(team.node[j])))
-        heapq.heapify(events)
+        scores, events = start_events(obs, first, cost)
+        score = sum(scores)
         informed = False  # robot i's information phase is over
         plans: dict[int, object] = {}
         visited = {j: set() for j in range(len(s.robots))}
         visited[i] = set(obs.path)
         steps = [0] * len(s.robots)
-        max_steps = 4 * net.num_nodes
         while events:
             now, j, node = heapq.heappop(events)
             robot = s.robots[j]
             if node == robot.destination:
                 score += robot.weight * (now <= robot.budget)
                 continue
-            out = net.out_of(node)
-            new = out[state[out] == UNKNOWN]
+            new, closed_key = reveal_at(s, node, state, is_open, closed_key)
             if len(new):
-                state[new] = np.where(is_open[new], OPEN, CLOSED)
                 revealed.update((int(e), int(state[e])) for e in new if s.p[e] < 1.0)
                 known = _Known(revealed)
-            if now > _TIME_BOUND * robot.budget or steps[j] >= max_steps or \
-                    (net.is_zone[node] and node != robot.origin):
+            if stops(s, j, node, now, steps[j]):
                 continue
             steps[j] += 1
             visited[j].add(node)
             if j == i and not informed:
                 if via >= 0 and node != via:
-                    edge = self._toward(node, via, state)
+                    edge = self._toward(node, via, state, closed_key)
                     if edge >= 0:
                         heapq.heappush(events, (now + cost[j, edge], j, int(net.head[edge])))
                         continue
@@ -199,12 +181,12 @@ class DotRollout:
                 score += robot.weight * (float(plan.table.value[node, min(r, plan.table.horizon)])
                                          if r >= 0 else 0.0)
                 continue
-            edge = self._dot_choice(plan, j, node, r, state)
+            edge = self._dot_choice(plan, j, node, r, state, closed_key)
             if edge >= 0:
                 heapq.heappush(events, (now + cost[j, edge], j, int(net.head[edge])))
         return score
 
-    def _toward(self, node: int, target: int, state: np.ndarray) -> int:
+    def _toward(self, node: int, target: int, state: np.ndarray, closed_key: tuple) -> int:
         """The least-μ open out-edge of ``node`` toward ``target`` on the known graph (−1:
         none)."""
         s = self._rollout.tables.scenario
@@ -213,13 +195,13 @@ class DotRollout:
         edges = out[state[out] != CLOSED]
         if not len(edges):
             return -1
-        closed_key = tuple(np.flatnonzero(state == CLOSED).tolist())
         tree = self._rollout.tables.tree(target, closed_key, state)
         total = s.mu[edges] + tree.mu[net.head[edges]]
         best = int(np.argmin(total))
         return int(edges[best]) if np.isfinite(total[best]) else -1
 
-    def _dot_choice(self, plan, j: int, node: int, r: int, state: np.ndarray) -> int:
+    def _dot_choice(self, plan, j: int, node: int, r: int, state: np.ndarray,
+                    closed_key: tuple) -> int:
         """Robot j's DOT choice at ``node`` by ``plan`` (−1: no open edge); ties and hopeless
         states go to the least-μ choice, as in `DOT.best_edge`."""
         s = self._rollout.tables.scenario
@@ -229,13 +211,11 @@ class DotRollout:
         if not len(edges):
             return -1
         head = net.head[edges]
-        values = np.array([plan.table.edge_value(self._dot.costs, int(e), int(h), r)
-                           for e, h in zip(edges, head)])
+        values = self._dot.table_values(plan.table, edges, r)
         best = values.max()
         if best > 0:
             edges, head = edges[values >= best - _TIE], head[values >= best - _TIE]
         if len(edges) == 1:
             return int(edges[0])
-        closed_key = tuple(np.flatnonzero(state == CLOSED).tolist())
         tree = self._rollout.tables.tree(s.robots[j].destination, closed_key, state)
         return int(edges[int(np.argmin(s.mu[edges] + tree.mu[head]))])

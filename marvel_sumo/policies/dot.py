@@ -32,10 +32,9 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from marvel_sumo.engine.knowledge import Knowledge
-from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
+from marvel_sumo.engine.observation import Observation
 from marvel_sumo.network.paths import follow_path
 from marvel_sumo.policies.base import register
-from marvel_sumo.policies.expert import robot_state
 from marvel_sumo.policies.let import optimistic_table
 from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
@@ -111,18 +110,6 @@ class DOT:
         bins = min(horizon, step * max(1, -(-(r + 1) // step)))
         return self._tables.aware(destination, bins, node, knowledge, visited)
 
-    def value_at(self, destination: int, node: int, tau: float, knowledge,
-                 visited: set[int] = frozenset()) -> float:
-        """J: the on-time probability of a robot at ``node`` with τ left, acting alone by DOT
-        (p-aware) on ``knowledge`` (anything with a ``revealed_key``)."""
-        r = self._grid.bins(tau)
-        if r < 0:
-            return 0.0
-        if node == destination:
-            return 1.0
-        table = self.plan(destination, node, r, knowledge, visited).table
-        return float(table.value[node, min(r, table.horizon)])
-
     @property
     def grid(self) -> TimeGrid:
         return self._grid
@@ -131,24 +118,13 @@ class DOT:
     def costs(self) -> BinnedCosts:
         return self._tables.costs
 
-    def robot_value(self, obs: Observation, j: int) -> float:
-        """J of robot ``j`` of ``obs``'s team acting alone with DOT from where it next decides
-        (its node, or the head of its edge at its expected arrival), on the team's knowledge;
-        the arrived score for a robot that arrived, 0 for one that failed."""
-        s = obs.scenario
-        robot = s.robots[j]
-        status = obs.team.status[j]
-        if status == ARRIVED:
-            return float(obs.team.since[j] <= robot.budget)
-        if status == FAILED:
-            return 0.0
-        node, t = robot_state(obs, j)
-        return self.value_at(robot.destination, node, robot.budget - t, obs.knowledge)
-
     def edge_values(self, obs: Observation, edges: np.ndarray, r: int) -> np.ndarray:
         """The on-time probability of each of ``edges`` (out-edges of ``obs.node``) with r bins."""
-        table = self.table(obs)
-        head = obs.scenario.network.head
+        return self.table_values(self.table(obs), edges, r)
+
+    def table_values(self, table: SotaTable, edges: np.ndarray, r: int) -> np.ndarray:
+        """Σ_k q_e[k]·J[head(e), r − k] of each of ``edges`` by ``table`` with r bins left."""
+        head = self._tables.scenario.network.head
         r = min(r, table.horizon)
         return np.array([table.edge_value(self._tables.costs, int(e), int(head[e]), r)
                          for e in edges])
