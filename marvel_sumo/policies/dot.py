@@ -18,6 +18,10 @@ time, and kept while no revealed state it relies on changes
 each link's *mean* cost (r ← r − round(E[c_e]/δ)) to get a path, then drive it; re-plan the same
 way from the current node only when a closure on the rest of the path is revealed.
 
+Costs are split between neighbouring bins so that every link keeps its mean
+(``binning="split"``; ``"nearest"``, the first landing's rounding, biases the maximisation
+towards links that round down: :mod:`marvel_sumo.policies.time_grid`).
+
 Grid: δ = max(0.01, T_max/500) — the paper's 0.01 time units where that stays under 500 bins,
 budget-relative otherwise (:mod:`marvel_sumo.policies.time_grid`): illustrative δ = 0.01,
 SiouxFalls ≈ 0.09 (budgets ≈ 40 in 0.01 h), Winnipeg ≈ 0.03. A table is |V|·(L + 1) float32
@@ -39,7 +43,7 @@ from marvel_sumo.policies.let import optimistic_table
 from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.policies.sota_table import AwarePlan, SotaTable, SotaTables
-from marvel_sumo.policies.time_grid import BinnedCosts, TimeGrid, horizons
+from marvel_sumo.policies.time_grid import BINNINGS, BinnedCosts, TimeGrid, horizons
 from marvel_sumo.scenario.model import Scenario
 from marvel_sumo.validate import ranged
 
@@ -55,6 +59,7 @@ class DOT:
     cache_tables: int = ranged(32, 1)
     p_aware: bool = True
     cache_mb: float = ranged(256.0, 0, low_open=True)
+    binning: str = ranged("split", choices=BINNINGS)
     name: str = field(default="dot", init=False)
     _tables: SotaTables | None = field(default=None, init=False, repr=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
@@ -65,8 +70,10 @@ class DOT:
         old = self._tables
         if old is None or not same_costs(old.scenario, scenario) or old.costs.grid != grid or \
                 old.costs.max_bin < max(h for h, _ in self._horizon.values()) or \
-                old.p_aware != self.p_aware or old.scenario.p is not scenario.p:
-            costs = BinnedCosts(scenario, grid, max(h for h, _ in self._horizon.values()))
+                old.p_aware != self.p_aware or old.scenario.p is not scenario.p or \
+                old.costs.binning != self.binning:
+            costs = BinnedCosts(scenario, grid, max(h for h, _ in self._horizon.values()),
+                                self.binning)
             table_mb = scenario.network.num_nodes * (costs.max_bin + 1) * 4 / 2 ** 20
             capacity = self.cache_tables
             if self.p_aware:  # one table per (node, bins, knowledge ahead): keep many

@@ -12,6 +12,9 @@ are applied to every (e, r) at each iteration from one sampled cost per link (sy
 Q-learning with a generative model: every state–action is visited, so the ε-greedy exploration of
 the original is not needed). For speed, ``block`` consecutive iterations use the greedy values of
 the block's start (exactly the per-iteration rule when ``block = 1``; the lag changes Q by O(α·block)).
+A sampled cost is split between its neighbouring bins at random (stochastic rounding,
+``binning="split"``: unbiased, the sampled form of DOT's split pmf); ``"nearest"`` rounds, which
+favours links that round down (:mod:`marvel_sumo.policies.time_grid`).
 Warm start: Q(e, r) = Φ((rδ − μ_e − d_j)/√(σ_e² + s_j²)), d_j and s_j² the mean and variance of
 the LET path from j.
 
@@ -47,7 +50,7 @@ from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.policies.planner import CostToGoCache, same_scenario_cache
 from marvel_sumo.policies.reliable import k_shortest_edge_paths
 from marvel_sumo.policies.routing_tree import TreeSums, let_tree, usable_edges
-from marvel_sumo.policies.time_grid import TimeGrid, horizons
+from marvel_sumo.policies.time_grid import BINNINGS, TimeGrid, horizons
 from marvel_sumo.scenario.model import Scenario
 from marvel_sumo.validate import SEED_LIMIT, ranged
 
@@ -77,12 +80,14 @@ def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
             destination: int, source: int, closed: np.ndarray, distance: np.ndarray, k: int,
             alpha: float, iterations: int, block: int, rng: np.random.Generator,
             p: np.ndarray | None = None, edges: np.ndarray | None = None,
-            compiled: bool = True) -> QTable:
+            compiled: bool = True, binning: str = "split") -> QTable:
     """Q-learning on the links of the K shortest paths from ``source`` (module docstring).
 
     ``p``: per network edge, the probability it is open when reached (None: p-blind);
     ``edges``: the pruned links when already known (`pruned_links`); ``compiled``: run the
-    iterations with `pql_learn` when numba is installed (identical tables, much faster).
+    iterations with `pql_learn` when numba is installed (identical tables, much faster);
+    ``binning``: a sampled cost's bin, ``"split"`` (stochastic rounding, unbiased: c = (k + f)·δ
+    is bin k + 1 with probability f, from a uniform drawn after the others) or ``"nearest"``.
     """
     net = scenario.network
     if edges is None:
@@ -122,9 +127,14 @@ def train_q(scenario: Scenario, graph: nx.DiGraph, grid: TimeGrid, horizon: int,
         rng.random(out=u_cost[first:last])
         if uncertain:
             is_open[first:last] = rng.random((last - first, len(edges))) < p_links[None, :]
-    all_bins = np.rint(scenario.travel_time.quantile(mu[None, :], sigma[None, :], u_cost)
-                       / grid.delta).astype(np.int64)
+    scaled = scenario.travel_time.quantile(mu[None, :], sigma[None, :], u_cost) / grid.delta
     del u_cost
+    if binning == "split":
+        below = np.floor(scaled)
+        all_bins = (below + (rng.random(scaled.shape) < scaled - below)).astype(np.int64)
+    else:
+        all_bins = np.rint(scaled).astype(np.int64)
+    del scaled
     p_open = np.ones(len(edges), dtype=bool) if p_links is None else p_links > 0
     if not uncertain:
         is_open = np.zeros((0, len(edges)), dtype=bool)
@@ -237,6 +247,7 @@ class PQL:
     block: int = ranged(50, 1)
     seed: int = ranged(0, 0, SEED_LIMIT)
     p_aware: bool = True
+    binning: str = ranged("split", choices=BINNINGS)
     name: str = field(default="pql", init=False)
     _let: CostToGoCache | None = field(default=None, init=False, repr=False)
     _tables: LRU | None = field(default=None, init=False, repr=False)
@@ -282,7 +293,7 @@ class PQL:
             table = self._tables.get(key, lambda: train_q(
                 obs.scenario, self._graph, self._grid, horizon, obs.destination, obs.node,
                 closed, optimistic_table(self._let, obs), self.k, self.alpha, self.iterations,
-                self.block, rng, p, links))
+                self.block, rng, p, links, binning=self.binning))
             self._robot_table[obs.robot] = table
         return table
 

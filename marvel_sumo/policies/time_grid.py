@@ -6,10 +6,17 @@ fine**: δ = max(``delta``, T_max / ``max_bins``), T_max the largest budget of t
 On the illustrative scenario (budgets 4.8 and 8.4) that is δ = 0.01; on a SiouxFalls team (budgets
 ≈ 40 in 0.01 h) δ ≈ 0.09; on a Winnipeg team (budgets ≈ 10–15) δ ≈ 0.03 (``max_bins = 500``).
 
-A cost c falls in bin k = round(c/δ) (round to nearest: the grid error of a path is zero-mean,
-where rounding every link up would bias a 40-link Winnipeg path by 20 bins):
-q_e[k] = P(c_e ∈ ((k − ½)δ, (k + ½)δ]), with c_e ~ N(μ_e, σ_e) truncated below at floor·μ_e, the
-engine's cost model. Mass beyond ``max_bin`` is dropped: such a traversal is late anyway.
+A cost c is **split between its two neighbouring bins** in proportion to its position
+(``binning="split"``, the default): c = (k + f)·δ with 0 ≤ f < 1 puts mass 1 − f on bin k and f on
+bin k + 1, i.e. q_e[k] = E[max(0, 1 − |c_e/δ − k|)], computed exactly from the cost model's CDF
+and partial mean. Every link's binned mean is then its true mean, so a path's binned time is
+unbiased *for every path*. Rounding to the nearest bin (``binning="nearest"``, q_e[k] =
+P(c_e ∈ ((k − ½)δ, (k + ½)δ]), the first landing's rule) has a zero-mean error over links but
+not over the paths a maximisation picks: the DP prefers paths whose links round down, and on
+Winnipeg (δ ≈ 0.04, 22 % of links at μ = 0.01 round to zero) DOT scored 0.417 against LET's
+0.450 (tf 1.05, 12 held-out teams × 30); split, 0.48 (see ``tools/bench_baselines.py``).
+c_e ~ N(μ_e, σ_e) truncated below at floor·μ_e is the engine's cost model. Mass beyond ``max_bin``
+is dropped: such a traversal is late anyway.
 """
 
 from __future__ import annotations
@@ -61,27 +68,54 @@ class BinnedCosts:
         min_bin: per edge, the smallest bin with mass (the cost floor, binned).
     """
 
-    def __init__(self, scenario: Scenario, grid: TimeGrid, max_bin: int) -> None:
+    def __init__(self, scenario: Scenario, grid: TimeGrid, max_bin: int,
+                 binning: str = "split") -> None:
+        if binning not in BINNINGS:
+            raise ValueError(f"binning must be one of {', '.join(BINNINGS)}, got {binning!r}")
         mu, sigma, floor = scenario.mu, scenario.sigma, scenario.cost.floor
-        cdf = scenario.travel_time.cdf
         delta = grid.delta
-        lo = np.where(sigma > 0, np.rint(floor * mu / delta), np.rint(mu / delta)).astype(np.int64)
-        hi = np.where(sigma > 0, np.ceil((mu + _TAIL_SIGMAS * sigma) / delta + 0.5),
-                      np.rint(mu / delta)).astype(np.int64)
-        hi = np.minimum(hi, max_bin)
+        low_cost = np.where(sigma > 0, floor * mu, mu) / delta  # in bins
+        high_cost = (mu + _TAIL_SIGMAS * sigma) / delta
+        if binning == "split":
+            lo, hi = np.floor(low_cost), np.ceil(high_cost + 1e-9)
+        else:
+            lo = np.rint(low_cost)
+            hi = np.where(sigma > 0, np.ceil(high_cost + 0.5), lo)
+        lo, hi = lo.astype(np.int64), np.minimum(hi.astype(np.int64), max_bin)
         count = np.maximum(hi - lo + 1, 0)
         self.ptr = np.concatenate([[0], np.cumsum(count)]).astype(np.int64)
         self.edge = np.repeat(np.arange(len(mu)), count)
         self.k = lo[self.edge] + (np.arange(len(self.edge)) - self.ptr[self.edge])
         m, s = mu[self.edge], sigma[self.edge]
-        self.q = cdf(m, s, (self.k + 0.5) * delta) - cdf(m, s, (self.k - 0.5) * delta)
+        model = scenario.travel_time
+        if binning == "split":
+            self.q = _split_mass(model, m, s, self.k, delta)
+        else:
+            self.q = model.cdf(m, s, (self.k + 0.5) * delta) - model.cdf(m, s, (self.k - 0.5) * delta)
         self.q = np.clip(self.q, 0.0, 1.0)
         self.min_bin = np.minimum(lo, max_bin + 1)
         self.grid = grid
         self.max_bin = max_bin
+        self.binning = binning
 
     def of(self, e: int) -> tuple[np.ndarray, np.ndarray]:
         """``(k, q)`` of edge ``e``."""
         s = slice(self.ptr[e], self.ptr[e + 1])
         return self.k[s], self.q[s]
 
+
+
+BINNINGS = ("split", "nearest")
+
+
+def _split_mass(model, mu: np.ndarray, sigma: np.ndarray, k: np.ndarray, delta: float
+                ) -> np.ndarray:
+    """q[k] = E[max(0, 1 − |c/δ − k|)]: the mass of ((k − 1)δ, kδ] weighted by its distance
+    from (k − 1)δ, plus that of (kδ, (k + 1)δ] weighted by its distance from (k + 1)δ, each from
+    the model's CDF F and partial mean M(x) = E[c·1{c ≤ x}]."""
+    x = [(k + step) * delta for step in (-1, 0, 1)]
+    cdf = [model.cdf(mu, sigma, xi) for xi in x]
+    part = [model.partial_mean(mu, sigma, xi) for xi in x]
+    rising = (part[1] - part[0]) / delta - (k - 1) * (cdf[1] - cdf[0])    # E[(c/δ − k + 1)·1]
+    falling = (k + 1) * (cdf[2] - cdf[1]) - (part[2] - part[1]) / delta   # E[(k + 1 − c/δ)·1]
+    return rising + falling

@@ -10,8 +10,9 @@ One family, two small implementations chosen by the scenario's ``[cost] truncati
   (about 0.05·μ instead of 0.16·μ at cv = 0.4); it is the rule behind BASELINES.md's SiouxFalls
   sanity figures.
 
-The engine draws with ``quantile``; model-based policies use the same object's ``cdf`` (DOT's
-bins) and ``raw_moments`` (FMA, DDP), so a policy's model is always the engine's. With σ = 0 a
+The engine draws with ``quantile``; model-based policies use the same object's ``cdf`` and
+``partial_mean`` (DOT's bins) and ``raw_moments`` (FMA, DDP), so a policy's model is always the
+engine's. With σ = 0 a
 link takes exactly μ.
 """
 
@@ -24,6 +25,15 @@ import numpy as np
 from scipy.special import ndtr, ndtri
 
 _INV_SQRT_2PI = 1.0 / np.sqrt(2.0 * np.pi)
+
+
+def _normal_partial_mean(mu: np.ndarray, sigma: np.ndarray, a: np.ndarray, x: np.ndarray
+                         ) -> np.ndarray:
+    """∫_a^x c dN(μ, σ)(c) for x ≥ a: μ·(Φ(z_x) − Φ(z_a)) − σ·(φ(z_x) − φ(z_a)) (σ > 0)."""
+    safe = np.where(sigma > 0, sigma, 1.0)
+    zx, za = (np.maximum(x, a) - mu) / safe, (a - mu) / safe
+    return mu * (ndtr(zx) - ndtr(za)) - safe * _INV_SQRT_2PI * (np.exp(-0.5 * zx ** 2)
+                                                                - np.exp(-0.5 * za ** 2))
 
 
 def _alpha(mu: np.ndarray, sigma: np.ndarray, floor: float) -> np.ndarray:
@@ -54,6 +64,14 @@ class Truncated:
         cdf = (ndtr((x - mu) / safe) - lower) / (1.0 - lower)
         cdf = np.where(x < self.floor * mu, 0.0, np.clip(cdf, 0.0, 1.0))
         return np.where(sigma > 0, cdf, (x >= mu).astype(float))
+
+    def partial_mean(self, mu: np.ndarray, sigma: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """E[c · 1{c ≤ x}] (elementwise; μ·1{x ≥ μ} where σ = 0)."""
+        mu, sigma = np.asarray(mu, dtype=float), np.asarray(sigma, dtype=float)
+        lower = ndtr(_alpha(mu, sigma, self.floor))
+        part = _normal_partial_mean(mu, sigma, self.floor * mu, x) / (1.0 - lower)
+        part = np.where(x < self.floor * mu, 0.0, part)
+        return np.where(sigma > 0, part, mu * (x >= mu))
 
     def raw_moments(self, mu: np.ndarray, sigma: np.ndarray, order: int = 4) -> np.ndarray:
         """``m[n, e] = E[c_e^n]`` for n = 0..order (shape ``(order + 1, E)``).
@@ -94,6 +112,14 @@ class Clipped:
         safe = np.where(sigma > 0, sigma, 1.0)
         cdf = np.where(x < self.floor * mu, 0.0, ndtr((x - mu) / safe))
         return np.where(sigma > 0, cdf, (x >= mu).astype(float))
+
+    def partial_mean(self, mu: np.ndarray, sigma: np.ndarray, x: np.ndarray) -> np.ndarray:
+        """E[c · 1{c ≤ x}]: the floor's mass Φ(α)·floor·μ, then the normal above the floor."""
+        mu, sigma = np.asarray(mu, dtype=float), np.asarray(sigma, dtype=float)
+        a = self.floor * mu
+        part = ndtr(_alpha(mu, sigma, self.floor)) * a + _normal_partial_mean(mu, sigma, a, x)
+        part = np.where(x < a, 0.0, part)
+        return np.where(sigma > 0, part, mu * (x >= mu))
 
     def raw_moments(self, mu: np.ndarray, sigma: np.ndarray, order: int = 4) -> np.ndarray:
         """E[c^n] = Φ(α)·(floor·μ)^n + (1 − Φ(α))·E[X^n | X ≥ floor·μ] (the mass at the floor)."""
