@@ -210,6 +210,12 @@ def test_sizes_are_per_network_and_rollout_skips_the_costly_networks():
     assert {c.case.network for c in rollout} == {"SiouxFalls"}
     assert {c.case.kind for c in rollout} == {TEAM, "scout", "mirror"}
     assert all(c.spec.options == {"samples": 8, "scouts": 1} for c in rollout)
+    # on a `missions_only` network the teachers skip the team cases
+    anaheim = suite_cells(SuiteConfig(networks=("Anaheim",), cases=1, scouts=1, mirrors=1,
+                                      policies=("let", "rollout"), illustrative_episodes=0,
+                                      ablations="/nonexistent"))
+    assert {c.case.kind for c in anaheim if c.policy == "rollout"} == {"scout", "mirror"}
+    assert {c.case.kind for c in anaheim if c.policy == "let"} == {TEAM, "scout", "mirror"}
     # --cases N overrides every network's default
     override = suite_cells(SuiteConfig(networks=("SiouxFalls", "Winnipeg"), cases=2,
                                        policies=("let",), illustrative_episodes=0,

@@ -44,7 +44,7 @@ class NetworkSize:
 
 #: Default sizes per network. A Winnipeg team case costs ~55 s of one core for all methods
 #: (MARVEL's embedding fit, PQL's tables, HOP's scenarios), a SiouxFalls one ~5 s.
-SIZES = {"SiouxFalls": NetworkSize(80, 12, 6), "Anaheim": NetworkSize(60, 12, 6),
+SIZES = {"SiouxFalls": NetworkSize(80, 12, 6), "Anaheim": NetworkSize(40, 12, 6),
          "Berlin-Friedrichshain": NetworkSize(20, 12, 6), "Winnipeg": NetworkSize(12, 4, 2)}
 OTHER_SIZE = NetworkSize(20, 6, 3)
 #: Policies run on the first `DEFAULT_SCREEN` episodes only (a share `DEFAULT_SCREEN` /
@@ -61,6 +61,9 @@ POLICY_OPTIONS = {"rollout": {"samples": 8, "scouts": 1},
 #: scenarios): on Berlin-Friedrichshain's teams it wanders to the step limit (~50 s per
 #: episode), on its and Winnipeg's scout missions one cell takes 5–15 minutes.
 ROLLOUT_NETWORKS = ("SiouxFalls", "Anaheim")
+#: ... and on these only on the scout and mirror missions (where the teacher is compared): on
+#: Anaheim's 2-robot teams it cost ~40 cell-minutes of the old default run.
+MISSIONS_ONLY = ("Anaheim",)
 #: `dot-rollout` (the shipped policies' teacher, with SiouxFalls' training options) runs only on
 #: these networks (and the illustrative scenarios): its rollouts drive DOT, whose p-aware tables
 #: are re-solved per sampled world — cheap on SiouxFalls, up to seconds per Winnipeg decision.
@@ -84,6 +87,8 @@ class SuiteConfig:
         policies: the methods.
         rollout_networks: the networks `rollout` runs on (besides the illustrative scenarios).
         teacher_networks: the networks `dot-rollout` runs on (besides the illustrative ones).
+        missions_only: networks where `rollout` and `dot-rollout` run on the scout and mirror
+            missions only, not on the team cases.
         tfs: robot A's budget factors.
         seed: the suite seed the teams and missions are drawn from.
         illustrative_episodes: episodes per illustrative cell (0: leave them out).
@@ -107,6 +112,7 @@ class SuiteConfig:
     policies: tuple[str, ...] = ALL_POLICIES
     rollout_networks: tuple[str, ...] = ROLLOUT_NETWORKS
     teacher_networks: tuple[str, ...] = TEACHER_NETWORKS
+    missions_only: tuple[str, ...] = MISSIONS_ONLY
     tfs: tuple[float, ...] = TF_VALUES
     seed: int = 0
     illustrative_episodes: int = 4000
@@ -166,9 +172,12 @@ def suite_cells(config: SuiteConfig) -> list[Cell]:
 
 def _runs(config: SuiteConfig, name: str, case: Case) -> bool:
     """Whether policy ``name`` runs on ``case`` (`rollout` only on `rollout_networks`,
-    `dot-rollout` only on `teacher_networks`)."""
+    `dot-rollout` only on `teacher_networks`, either only on missions on `missions_only`)."""
     only = {"rollout": config.rollout_networks, "dot-rollout": config.teacher_networks}
-    return name not in only or case.network in only[name]
+    if name not in only:
+        return True
+    return case.network in only[name] and not (case.kind == TEAM and
+                                               case.network in config.missions_only)
 
 
 def _cell(case: Case, name: str, episodes: int, engine: str = GRAPH, engine_options=(),

@@ -14,7 +14,8 @@ unbiased *for every path*. Rounding to the nearest bin (``binning="nearest"``, q
 P(c_e ∈ ((k − ½)δ, (k + ½)δ]), the first landing's rule) has a zero-mean error over links but
 not over the paths a maximisation picks: the DP prefers paths whose links round down, and on
 Winnipeg (δ ≈ 0.04, 22 % of links at μ = 0.01 round to zero) DOT scored 0.417 against LET's
-0.450 (tf 1.05, 12 held-out teams × 30); split, 0.48 (see ``tools/bench_baselines.py``).
+0.450 (tf 1.05, 12 held-out teams × 30); split, 0.518 (README, "The time grid keeps every
+link's mean").
 c_e ~ N(μ_e, σ_e) truncated below at floor·μ_e is the engine's cost model. Mass beyond ``max_bin``
 is dropped: such a traversal is late anyway.
 """
