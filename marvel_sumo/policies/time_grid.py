@@ -30,6 +30,7 @@ import numpy as np
 from marvel_sumo.scenario.model import Scenario
 
 _TAIL_SIGMAS = 8.0  # the pmf is cut where the normal's upper tail is below ~1e-15
+BINNINGS = ("split", "nearest")
 
 
 @dataclass(frozen=True)
@@ -87,11 +88,11 @@ class BinnedCosts:
         self.ptr = np.concatenate([[0], np.cumsum(count)]).astype(np.int64)
         self.edge = np.repeat(np.arange(len(mu)), count)
         self.k = lo[self.edge] + (np.arange(len(self.edge)) - self.ptr[self.edge])
-        m, s = mu[self.edge], sigma[self.edge]
         model = scenario.travel_time
         if binning == "split":
-            self.q = _split_mass(model, m, s, self.k, delta)
+            self.q = _split_mass(model, mu, sigma, lo, count, self.edge, self.k, delta)
         else:
+            m, s = mu[self.edge], sigma[self.edge]
             self.q = model.cdf(m, s, (self.k + 0.5) * delta) - model.cdf(m, s, (self.k - 0.5) * delta)
         self.q = np.clip(self.q, 0.0, 1.0)
         self.min_bin = np.minimum(lo, max_bin + 1)
@@ -105,18 +106,20 @@ class BinnedCosts:
         return self.k[s], self.q[s]
 
 
-
-BINNINGS = ("split", "nearest")
-
-
-def _split_mass(model, mu: np.ndarray, sigma: np.ndarray, k: np.ndarray, delta: float
-                ) -> np.ndarray:
-    """q[k] = E[max(0, 1 − |c/δ − k|)]: the mass of ((k − 1)δ, kδ] weighted by its distance
-    from (k − 1)δ, plus that of (kδ, (k + 1)δ] weighted by its distance from (k + 1)δ, each from
-    the model's CDF F and partial mean M(x) = E[c·1{c ≤ x}]."""
-    x = [(k + step) * delta for step in (-1, 0, 1)]
-    cdf = [model.cdf(mu, sigma, xi) for xi in x]
-    part = [model.partial_mean(mu, sigma, xi) for xi in x]
-    rising = (part[1] - part[0]) / delta - (k - 1) * (cdf[1] - cdf[0])    # E[(c/δ − k + 1)·1]
-    falling = (k + 1) * (cdf[2] - cdf[1]) - (part[2] - part[1]) / delta   # E[(k + 1 − c/δ)·1]
+def _split_mass(model, mu: np.ndarray, sigma: np.ndarray, lo: np.ndarray, count: np.ndarray,
+                edge: np.ndarray, k: np.ndarray, delta: float) -> np.ndarray:
+    """q[k] = E[max(0, 1 − |c/δ − k|)] for every entry (edge, k): the mass of ((k − 1)δ, kδ]
+    weighted by its distance from (k − 1)δ, plus that of (kδ, (k + 1)δ] weighted by its distance
+    from (k + 1)δ, from the model's CDF F and partial mean M(x) = E[c·1{c ≤ x}] at the grid
+    points (lo − 1)δ .. (hi + 1)δ of each edge, each evaluated once."""
+    points = count + 2
+    start = np.concatenate([[0], np.cumsum(points)])[:-1]
+    owner = np.repeat(np.arange(len(mu)), points)
+    x = (lo[owner] - 1 + np.arange(len(owner)) - start[owner]) * delta
+    cdf = model.cdf(mu[owner], sigma[owner], x)
+    part = model.partial_mean(mu[owner], sigma[owner], x)
+    at = start[edge] + (k - lo[edge]) + 1  # the point kδ of each entry
+    # E[(c/δ − k + 1)·1{c ∈ ((k − 1)δ, kδ]}] and E[(k + 1 − c/δ)·1{c ∈ (kδ, (k + 1)δ]}]
+    rising = (part[at] - part[at - 1]) / delta - (k - 1) * (cdf[at] - cdf[at - 1])
+    falling = (k + 1) * (cdf[at + 1] - cdf[at]) - (part[at + 1] - part[at]) / delta
     return rising + falling
