@@ -7,6 +7,12 @@ from pathlib import Path
 
 import pytest
 
+if os.environ.get("PYTEST_XDIST_WORKER"):
+    # one test per core (`pytest -n auto`): each worker's torch and BLAS pools get one thread
+    # so that the workers do not oversubscribe the cores (set before torch is imported)
+    for _pool in ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS"):
+        os.environ.setdefault(_pool, "1")
+
 from marvel_sumo.network.locate import SHIPPED
 from marvel_sumo.scenario import load_scenario
 
