@@ -197,7 +197,7 @@ def heldout(args) -> None:
               f"episodes (same seeds for every policy)")
         _compare(jobs, names, marvel if args.marvel else None,
                  Path(args.cache) if args.cache else None)
-        if args.kind != "random":
+        if args.kind != "random" and args.detour:
             for name in (["marvel"] if args.marvel else []) + list(args.policies):
                 spec = marvel if name == "marvel" else spec_of(name)
                 print(f"  detour share {name:<10} {_detour_share(jobs, scout_nodes, spec):.1%}")
@@ -255,6 +255,9 @@ def main() -> None:
     p.add_argument("--cache", default="", help="folder keeping the baselines' scores")
     p.add_argument("--no-marvel", dest="marvel", action="store_false",
                    help="only the baselines (e.g. to fill --cache while MARVEL trains)")
+    p.add_argument("--no-detour", dest="detour", action="store_false",
+                   help="skip the detour shares of scout missions (they run every policy's "
+                        "episodes a second time)")
     p.set_defaults(func=heldout)
     p = sub.add_parser("ablations")
     p.add_argument("--train-episodes", type=int, default=1500)
