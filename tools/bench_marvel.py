@@ -103,8 +103,22 @@ def spec_of(text: str) -> PolicySpec:
     return PolicySpec(name, dict(option.split("=", 1) for option in options))
 
 
-def _scores(scenario, spec, seeds) -> np.ndarray:
-    return np.array([r.team_sota for r in run_episodes(scenario, spec, seeds)])
+#: per job, (robot, node) whose passage is counted (the detour share), or None
+Passes = list[tuple[int, int]] | None
+
+
+def _outcomes(jobs: list[tuple[Scenario, list[int]]], spec: PolicySpec, passes: Passes
+              ) -> tuple[np.ndarray, np.ndarray | None]:
+    """Team scores over all jobs' episodes and, with ``passes``, whether each episode's robot
+    passed its node — from one run of the episodes."""
+    scores, passed = [], []
+    for j, (scenario, seeds) in enumerate(jobs):
+        for r in run_episodes(scenario, spec, seeds):
+            scores.append(r.team_sota)
+            if passes is not None:
+                robot, node = passes[j]
+                passed.append(node in r.robots[robot].path)
+    return np.array(scores), (np.array(passed) if passes is not None else None)
 
 
 def _line(name: str, scores: np.ndarray, marvel: np.ndarray | None, wall: float) -> str:
@@ -118,13 +132,17 @@ def _line(name: str, scores: np.ndarray, marvel: np.ndarray | None, wall: float)
 
 
 def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
-             marvel: PolicySpec | None = None, cache: Path | None = None) -> dict:
+             marvel: PolicySpec | None = None, cache: Path | None = None,
+             passes: Passes = None, detours: tuple[str, ...] = ()) -> dict:
     """Per policy: the concatenated per-episode team scores over all jobs (same seeds).
 
-    With ``cache``, the scores of the non-learned policies are kept in ``cache`` (a .npz per
-    policy and job list), so re-running after retraining only evaluates MARVEL again.
+    With ``cache``, the scores of the non-learned policies are kept in ``cache`` (a .npy per
+    policy and job list, and one of the passes with ``passes``), so re-running after
+    retraining only evaluates MARVEL again. With ``passes``, prints the detour share of
+    MARVEL and of the policies in ``detours``, from the same episodes as their scores.
     """
     scores: dict[str, np.ndarray] = {}
+    passed: dict[str, np.ndarray | None] = {}
     walls: dict[str, float] = {}
     specs = {name: spec_of(name) for name in names}
     if marvel is not None:
@@ -133,18 +151,27 @@ def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
     tag = f"{jobs[0][0].name}_{len(jobs)}x{len(jobs[0][1])}_{jobs[0][1][0]}"
     for name in names:
         started = time.perf_counter()
+        wanted = passes if name == "marvel" or name in detours else None
         stored = cache / f"{name}_{tag}.npy" if cache is not None and name != "marvel" else None
-        if stored is not None and stored.is_file():
+        stored_passes = stored.with_name(f"{stored.stem}_passes.npy") if stored else None
+        if stored is not None and stored.is_file() and (wanted is None or
+                                                        stored_passes.is_file()):
             scores[name] = np.load(stored)
+            passed[name] = np.load(stored_passes) if wanted is not None else None
         else:
-            scores[name] = np.concatenate([_scores(s, specs[name], seeds) for s, seeds in jobs])
+            scores[name], passed[name] = _outcomes(jobs, specs[name], wanted)
             if stored is not None:
                 stored.parent.mkdir(parents=True, exist_ok=True)
                 np.save(stored, scores[name])
+                if wanted is not None:
+                    np.save(stored_passes, passed[name])
         walls[name] = time.perf_counter() - started
     marvel = scores.get("marvel")
     for name in names:
         print(_line(name, scores[name], marvel, walls[name]))
+    for name in names:
+        if passed.get(name) is not None:
+            print(f"  detour share {name:<10} {passed[name].mean():.1%}")
     return scores
 
 
@@ -155,10 +182,9 @@ def illustrative(args) -> None:
         scenario = load_scenario(f"scenarios/illustrative_{which}.toml")
         seeds = list(episode_seeds(args.seed, args.episodes))
         print(f"illustrative_{which}: {args.episodes} episodes, seed {args.seed}")
-        _compare([(scenario, seeds)], names[1:], PolicySpec("marvel"))
-        node13 = scenario.network.index(13)
-        paths = [r.robots[0].path for r in run_episodes(scenario, PolicySpec("marvel"), seeds)]
-        print(f"  marvel: A through node 13 in {np.mean([node13 in p for p in paths]):.1%}")
+        # the detour share: robot A through node 13
+        _compare([(scenario, seeds)], names[1:], PolicySpec("marvel"),
+                 passes=[(0, scenario.network.index(13))])
 
 
 def _heldout_jobs(args, kind: str, tf: float | None
@@ -179,13 +205,6 @@ def _heldout_jobs(args, kind: str, tf: float | None
     return jobs, scout_nodes
 
 
-def _detour_share(jobs, scout_nodes, spec: PolicySpec) -> float:
-    """Share of episodes in which robot 1 passes the tail of the edge it could reveal."""
-    hits = [node in r.robots[1].path for (s, seeds), node in zip(jobs, scout_nodes)
-            for r in run_episodes(s, spec, seeds)]
-    return float(np.mean(hits))
-
-
 def heldout(args) -> None:
     torch.set_num_threads(1)
     names = [*args.policies, *args.extra, CLAIRVOYANT]
@@ -195,12 +214,10 @@ def heldout(args) -> None:
         what = f"tf {tf:g}" if tf else f"{args.kind} missions"
         print(f"{args.network} {what}: {args.teams} held-out missions x {args.episodes} "
               f"episodes (same seeds for every policy)")
+        # the detour share: robot 1 passing the tail of the edge it could reveal
+        passes = [(1, node) for node in scout_nodes] if args.kind != "random" else None
         _compare(jobs, names, marvel if args.marvel else None,
-                 Path(args.cache) if args.cache else None)
-        if args.kind != "random" and args.detour:
-            for name in (["marvel"] if args.marvel else []) + list(args.policies):
-                spec = marvel if name == "marvel" else spec_of(name)
-                print(f"  detour share {name:<10} {_detour_share(jobs, scout_nodes, spec):.1%}")
+                 Path(args.cache) if args.cache else None, passes, tuple(args.policies))
 
 
 def ablations(args) -> None:
@@ -221,7 +238,7 @@ def ablations(args) -> None:
         full = None
         for name in variants:
             spec = PolicySpec("marvel", {"checkpoint": str(out / f"SiouxFalls_{name}.pt")})
-            scores = np.concatenate([_scores(s, spec, seeds) for s, seeds in jobs])
+            scores = _outcomes(jobs, spec, None)[0]
             full = scores if name == "marvel" else full
             print(_line(name, scores, full, 0.0))
 
@@ -255,9 +272,6 @@ def main() -> None:
     p.add_argument("--cache", default="", help="folder keeping the baselines' scores")
     p.add_argument("--no-marvel", dest="marvel", action="store_false",
                    help="only the baselines (e.g. to fill --cache while MARVEL trains)")
-    p.add_argument("--no-detour", dest="detour", action="store_false",
-                   help="skip the detour shares of scout missions (they run every policy's "
-                        "episodes a second time)")
     p.set_defaults(func=heldout)
     p = sub.add_parser("ablations")
     p.add_argument("--train-episodes", type=int, default=1500)
