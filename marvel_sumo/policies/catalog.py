@@ -2,7 +2,7 @@
 
 from marvel_sumo.policies import let, pi_tau, reliable  # noqa: F401
 from marvel_sumo.policies import ddp, dot, fma, hop, pql, rao  # noqa: F401
-from marvel_sumo.policies import expert  # noqa: F401
+from marvel_sumo.policies import expert, team_dp  # noqa: F401
 from marvel_sumo.policies.base import register_lazy
 register_lazy("rollout", "team rollout expert: Monte Carlo rollouts over the shared knowledge",
               "marvel_sumo.marvel.rollout:TeamRollout")
