@@ -10,7 +10,7 @@ from marvel_sumo.validate import SEED_LIMIT, check_fields, ranged
 
 
 #: The teachers training can imitate (`marvel_sumo.marvel.train.make_expert`).
-EXPERTS = ("dot-rollout", "rollout", "paper")
+EXPERTS = ("dot-rollout", "rollout", "team-dp", "paper")
 
 
 @dataclass
@@ -26,8 +26,8 @@ class TrainConfig:
     pg_weight: float = ranged(1.0, 0) # w_PG: policy-gradient term
     # β of the reveal bonus −β·Δ𝓗 (0 = "no entropy" ablation)
     entropy_weight: float = ranged(0.05, 0)
-    # "dot-rollout" (DOT overruled by team rollouts), "rollout" (team rollouts) or "paper"
-    # (the paper's one-step lookahead)
+    # "dot-rollout" (DOT overruled by team rollouts), "rollout" (team rollouts), "team-dp" (the
+    # exact Bayes-optimal team policy, small scenarios only) or "paper" (one-step lookahead)
     expert: str = "dot-rollout"
     expert_samples: int = ranged(24, 1)  # sampled worlds per rollout-expert decision
     expert_scouts: int = ranged(1, 0)  # scout continuations of the rollout expert

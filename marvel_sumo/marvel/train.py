@@ -59,6 +59,7 @@ from marvel_sumo.marvel.teacher import DotRollout
 from marvel_sumo.scenario.missions import mission
 from marvel_sumo.scenario.split import HELD_OUT, TRAIN
 from marvel_sumo.policies.base import PolicySpec
+from marvel_sumo.policies.team_dp import TeamDP
 from marvel_sumo.policies.expert import (Expert, choice_values, reveal_entropy, robot_state,
                                          team_surrogate)
 from marvel_sumo.scenario.model import Scenario
@@ -224,7 +225,8 @@ def training_schedule(config: TrainConfig) -> dict:
     return {
         "missions": missions,
         "expert": ("paper one-step" if config.expert == "paper" else
-                   f"{config.expert}, {config.expert_samples} worlds, {config.expert_scouts} "
+                   "team-dp, the exact Bayes-optimal team policy" if config.expert == "team-dp"
+                   else f"{config.expert}, {config.expert_samples} worlds, {config.expert_scouts} "
                    "scout continuations"),
         "imitation": (f"DAgger: the expert labels the learner's own states ({config.label_rate:g}"
                       " of the decisions at stake); its action is executed with probability "
@@ -245,6 +247,8 @@ def make_expert(config: TrainConfig):
         return DotRollout(samples=config.expert_samples, scouts=config.expert_scouts)
     if config.expert == "rollout":
         return TeamRollout(samples=config.expert_samples, scouts=config.expert_scouts)
+    if config.expert == "team-dp":
+        return TeamDP()
     return Expert()
 
 
