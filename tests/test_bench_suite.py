@@ -11,7 +11,7 @@ from marvel_sumo.bench.report import write_report
 from marvel_sumo.bench.runner import run_cells
 from marvel_sumo.bench.stats import estimate, gap_share, paired
 from marvel_sumo.bench.store import CellStore
-from marvel_sumo.bench.suite import SuiteConfig, suite_cells
+from marvel_sumo.bench.suite import SuiteConfig, _runs, suite_cells
 from marvel_sumo.cli import build_parser, main
 from marvel_sumo.policies.base import PolicySpec
 
@@ -120,6 +120,21 @@ def test_report_from_illustrative_cells(tmp_path):
     rows = (tmp_path / "docs" / "cells.csv").read_text().splitlines()
     assert len(rows) == 1 + len(cells)
     assert (tmp_path / "cells.csv").is_file()
+
+
+def test_exact_team_policy_runs_on_the_illustrative_cases_only(tmp_path):
+    config = SuiteConfig(networks=(), policies=("let", "team-dp"), illustrative_episodes=20,
+                         ablations="/nonexistent")
+    assert {c.policy for c in suite_cells(config)} == {"let", "team-dp"}
+    assert not _runs(config, "team-dp", Case("SiouxFalls", TEAM, 1.0))
+    assert _runs(config, "let", Case("SiouxFalls", TEAM, 1.0))
+    case = illustrative_cases()[0]
+    cells = [Cell(case, "let", PolicySpec("let"), 20),
+             Cell(case, "team-dp", PolicySpec("team-dp", {"bins": 60}), 20)]
+    store = CellStore(tmp_path)
+    run_cells(cells, store, progress=False)
+    text = write_report(store, tmp_path / "docs", cells).read_text()
+    assert "| team-dp |" in text and "MARVEL − team-dp, paired" in text
 
 
 def test_bench_keeps_its_old_form_and_gains_a_family():

@@ -25,7 +25,7 @@ from marvel_sumo.bench.plots import grouped_bars, on_time_vs_budget
 from marvel_sumo.bench.stats import CellScores, Estimate, estimate, gap_share, load_cells, paired
 from marvel_sumo.atomic import write_text
 from marvel_sumo.bench.store import CellStore
-from marvel_sumo.bench.suite import ALL_POLICIES, BASELINES, MARVEL
+from marvel_sumo.bench.suite import ALL_POLICIES, BASELINES, EXACT, MARVEL
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.policies.base import CLAIRVOYANT
 
@@ -318,6 +318,14 @@ def _illustrative_section(results: Results) -> str:
         gaps.append("–" if cell is None else
                     f"{cell.scores.mean() - ILLUSTRATIVE_TARGETS[n]['bayes_optimal']:+.4f}")
     out.append("| MARVEL − Bayes-optimal | " + " | ".join(gaps) + " |")
+    exact = [results.illustrative[n].get(EXACT) for n in names]
+    if any(exact):
+        # the same episodes as the exact policy's: the precise measure of MARVEL's gap
+        out.append(f"| MARVEL − {EXACT}, paired | " + " | ".join(
+            "–" if e is None or MARVEL not in results.illustrative[n] else
+            _fmt(estimate([results.illustrative[n][MARVEL].scores[:len(e.scores)]
+                           - e.scores[:len(results.illustrative[n][MARVEL].scores)]]),
+                 signed=True) for n, e in zip(names, exact)) + " |")
     episodes = max(len(c.scores) for n in names for c in results.illustrative[n].values())
     return f"{episodes} episodes per cell, ± episode-level 95 % half-width.\n\n" + "\n".join(out)
 

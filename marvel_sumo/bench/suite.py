@@ -14,8 +14,8 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-from marvel_sumo.bench.cases import (MIRROR, TEAM, TF_VALUES, Case, illustrative_cases,
-                                     scout_cases, team_cases)
+from marvel_sumo.bench.cases import (ILLUSTRATIVE, MIRROR, TEAM, TF_VALUES, Case,
+                                     illustrative_cases, scout_cases, team_cases)
 from marvel_sumo.bench.cells import GRAPH, SUMO, Cell, file_digest
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.policies.base import CLAIRVOYANT, PolicySpec
@@ -26,7 +26,10 @@ BASELINES = ("let", "pi_tau", "reliable", "dot", "dot-path", "fma", "pql", "rao"
 #: MARVEL's teachers: reported, but not counted as baselines.
 EXPERTS = ("expert", "rollout", "dot-rollout")
 MARVEL = "marvel"
-ALL_POLICIES = (*BASELINES, *EXPERTS, MARVEL, CLAIRVOYANT)
+#: The exact Bayes-optimal team policy (`marvel_sumo.policies.team_dp`): the illustrative
+#: scenarios only (the joint program is out of reach on the real networks).
+EXACT = "team-dp"
+ALL_POLICIES = (*BASELINES, *EXPERTS, MARVEL, EXACT, CLAIRVOYANT)
 LEARNED = ("marvel",)
 
 DEFAULT_EPISODES = 50   # episodes per cell
@@ -164,7 +167,8 @@ def suite_cells(config: SuiteConfig) -> list[Cell]:
         cells += _ablation_cells(config, network, cases)
     if config.illustrative_episodes > 0:
         cells += [_cell(case, name, config.episodes_of(name, config.illustrative_episodes))
-                  for case in illustrative_cases() for name in config.policies]
+                  for case in illustrative_cases() for name in config.policies
+                  if _runs(config, name, case)]
     if config.sumo:
         cells += _sumo_cells(config)
     return cells
@@ -172,7 +176,12 @@ def suite_cells(config: SuiteConfig) -> list[Cell]:
 
 def _runs(config: SuiteConfig, name: str, case: Case) -> bool:
     """Whether policy ``name`` runs on ``case`` (`rollout` only on `rollout_networks`,
-    `dot-rollout` only on `teacher_networks`, either only on missions on `missions_only`)."""
+    `dot-rollout` only on `teacher_networks`, either only on missions on `missions_only`,
+    `team-dp` only on the illustrative scenarios)."""
+    if case.kind == ILLUSTRATIVE:
+        return True
+    if name == EXACT:
+        return False
     only = {"rollout": config.rollout_networks, "dot-rollout": config.teacher_networks}
     if name not in only:
         return True
