@@ -1,7 +1,7 @@
 """MARVEL benchmarks: decision latency, illustrative comparison, SiouxFalls held-out teams.
 
     python tools/bench_marvel.py latency [--networks SiouxFalls Winnipeg] [--episodes 20]
-    python tools/bench_marvel.py illustrative [--episodes 2000]
+    python tools/bench_marvel.py illustrative [--episodes 2000] [--policies ...] [--checkpoint F]
     python tools/bench_marvel.py heldout [--network SiouxFalls] [--kind random|scout|mirror]
                                          [--teams 20] [--episodes 100] [--checkpoint FILE]
     python tools/bench_marvel.py ablations [--train-episodes 1500] [--out DIR]   # Table I
@@ -32,6 +32,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from marvel_sumo.engine import GraphEngine  # noqa: E402
+from marvel_sumo.engine.world import World  # noqa: E402
 from marvel_sumo.evaluate import episode_seeds, mean_interval, run_episodes  # noqa: E402
 from marvel_sumo.scenario.missions import mission_and_situation  # noqa: E402
 from marvel_sumo.scenario.split import HELD_OUT  # noqa: E402
@@ -41,6 +42,8 @@ from marvel_sumo.scenario import Scenario, load_scenario, random_team  # noqa: E
 
 BASELINES = ("let", "reliable", "hop", "expert", "dot", "rollout", "dot-rollout")
 _HELDOUT_STREAM = 4242
+#: with B first, the exact team policy (team-dp) detours while A reaches node 10 by about this
+_EARLY_AT_10 = 1.04
 
 
 class _Timed:
@@ -133,13 +136,16 @@ def _line(name: str, scores: np.ndarray, marvel: np.ndarray | None, wall: float)
 
 def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
              marvel: PolicySpec | None = None, cache: Path | None = None,
-             passes: Passes = None, detours: tuple[str, ...] = ()) -> dict:
+             passes: Passes = None, detours: tuple[str, ...] = (),
+             split: tuple[str, np.ndarray] | None = None) -> dict:
     """Per policy: the concatenated per-episode team scores over all jobs (same seeds).
 
     With ``cache``, the scores of the non-learned policies are kept in ``cache`` (a .npy per
     policy and job list, and one of the passes with ``passes``), so re-running after
     retraining only evaluates MARVEL again. With ``passes``, prints the detour share of
-    MARVEL and of the policies in ``detours``, from the same episodes as their scores.
+    MARVEL and of the policies in ``detours``, from the same episodes as their scores; with
+    ``split`` (a label and a boolean per episode), also among the episodes where it holds and
+    where it does not.
     """
     scores: dict[str, np.ndarray] = {}
     passed: dict[str, np.ndarray | None] = {}
@@ -170,21 +176,35 @@ def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
     for name in names:
         print(_line(name, scores[name], marvel, walls[name]))
     for name in names:
-        if passed.get(name) is not None:
-            print(f"  detour share {name:<10} {passed[name].mean():.1%}")
+        shares = passed.get(name)
+        if shares is None:
+            continue
+        text = f"  detour share {name:<10} {shares.mean():.1%}"
+        if split is not None:
+            label, where = split
+            text += (f"   {label}: {shares[where].mean():.1%} of {where.sum()}, otherwise "
+                     f"{shares[~where].mean():.1%} of {(~where).sum()}")
+        print(text)
     return scores
 
 
 def illustrative(args) -> None:
     torch.set_num_threads(1)
-    names = ["marvel"] + [n for n in sorted(available()) if n != "marvel"]
+    names = ["marvel"] + (args.policies if args.policies is not None else
+                          [n for n in sorted(available()) if n != "marvel"])
+    marvel = PolicySpec("marvel", {"checkpoint": args.checkpoint} if args.checkpoint else {})
     for which in ("b_first", "a_first"):
         scenario = load_scenario(f"scenarios/illustrative_{which}.toml")
         seeds = list(episode_seeds(args.seed, args.episodes))
         print(f"illustrative_{which}: {args.episodes} episodes, seed {args.seed}")
-        # the detour share: robot A through node 13
-        _compare([(scenario, seeds)], names[1:], PolicySpec("marvel"),
-                 passes=[(0, scenario.network.index(13))])
+        # the detour share: robot A through node 13, also split by when A reaches node 10
+        # (team-dp: with B first the detour pays only while A is early there)
+        net = scenario.network
+        first = net.edge(net.index(9), net.index(10))
+        early = np.array([World(scenario, s).cost(0, first, 0) <= _EARLY_AT_10 for s in seeds])
+        _compare([(scenario, seeds)], names[1:], marvel, passes=[(0, net.index(13))],
+                 detours=tuple(names[1:]),
+                 split=(f"A at node 10 by t = {_EARLY_AT_10:g}", early))
 
 
 def _heldout_jobs(args, kind: str, tf: float | None
@@ -256,6 +276,9 @@ def main() -> None:
     p = sub.add_parser("illustrative")
     p.add_argument("--episodes", type=int, default=2000)
     p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--policies", nargs="*", default=None,
+                   help="policies besides MARVEL (default: every registered one)")
+    p.add_argument("--checkpoint", default="")
     p.set_defaults(func=illustrative)
     p = sub.add_parser("heldout")
     p.add_argument("--network", default="SiouxFalls")
