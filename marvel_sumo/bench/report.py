@@ -222,12 +222,26 @@ def _headline(verdicts: list, results: Results) -> str:
                 lines.append(f"- {kind.capitalize()} missions, {network}: MARVEL − {best} "
                              f"{_fmt(diff, True)} ({_verdict(diff)}).")
     for name, target in ILLUSTRATIVE_TARGETS.items():
-        cell = results.illustrative.get(name, {}).get(MARVEL)
-        if cell is not None:
-            lines.append(f"- {name}: MARVEL {cell.scores.mean():.4f} against the Bayes-optimal "
-                         f"{target['bayes_optimal']:.4f} "
-                         f"({cell.scores.mean() - target['bayes_optimal']:+.4f}).")
+        cells = results.illustrative.get(name, {})
+        if MARVEL in cells:
+            mean = cells[MARVEL].scores.mean()
+            text = (f"- {name}: MARVEL {mean:.4f} against the Bayes-optimal "
+                    f"{target['bayes_optimal']:.4f} ({mean - target['bayes_optimal']:+.4f})")
+            gap = _exact_gap(cells)
+            if gap is not None:
+                text += (f"; the optimal policy itself ({EXACT}) scores "
+                         f"{cells[EXACT].scores.mean():.4f} on these episodes, MARVEL − {EXACT} "
+                         f"{_fmt(gap, True)} paired ({_verdict(gap)})")
+            lines.append(text + ".")
     return "\n".join(lines)
+
+
+def _exact_gap(cells: dict) -> Estimate | None:
+    """MARVEL − team-dp on their common episodes of one illustrative scenario, or None."""
+    if MARVEL not in cells or EXACT not in cells:
+        return None
+    a, b = cells[MARVEL].scores, cells[EXACT].scores
+    return estimate([a[:len(b)] - b[:len(a)]])
 
 
 def _verdict(diff: Estimate) -> str:
@@ -318,14 +332,10 @@ def _illustrative_section(results: Results) -> str:
         gaps.append("–" if cell is None else
                     f"{cell.scores.mean() - ILLUSTRATIVE_TARGETS[n]['bayes_optimal']:+.4f}")
     out.append("| MARVEL − Bayes-optimal | " + " | ".join(gaps) + " |")
-    exact = [results.illustrative[n].get(EXACT) for n in names]
-    if any(exact):
+    if any(EXACT in results.illustrative[n] for n in names):
         # the same episodes as the exact policy's: the precise measure of MARVEL's gap
         out.append(f"| MARVEL − {EXACT}, paired | " + " | ".join(
-            "–" if e is None or MARVEL not in results.illustrative[n] else
-            _fmt(estimate([results.illustrative[n][MARVEL].scores[:len(e.scores)]
-                           - e.scores[:len(results.illustrative[n][MARVEL].scores)]]),
-                 signed=True) for n, e in zip(names, exact)) + " |")
+            _fmt(_exact_gap(results.illustrative[n]), signed=True) for n in names) + " |")
     episodes = max(len(c.scores) for n in names for c in results.illustrative[n].values())
     return f"{episodes} episodes per cell, ± episode-level 95 % half-width.\n\n" + "\n".join(out)
 
