@@ -131,6 +131,29 @@ def test_embedding_is_cached_per_closed_set(b_first):
     assert embedding.misses == 2
 
 
+def test_incremental_embedding_refits_only_for_closures_on_its_chains(b_first):
+    from marvel_sumo.engine import Knowledge
+    net = b_first.network
+    off = net.edge(net.index(13), net.index(14))  # on no least-μ path to 8 or 12
+    on = net.edge(net.index(13), net.index(4))    # on B's
+    p = b_first.p.copy()
+    p[[off, on]] = 0.5
+    embedding = make_embedding("incremental", 16)
+    knowledge = Knowledge(p)
+    first = embedding.vectors(b_first, knowledge)
+    shut = np.ones(net.num_edges, bool)
+    shut[off] = False
+    knowledge.reveal(np.array([off]), shut)
+    assert embedding.vectors(b_first, knowledge) is first and embedding.misses == 1
+    # the refit it skipped would have given the same vectors
+    assert np.array_equal(embedding._fit(b_first, knowledge.closed_key, (net.index(8),
+                                                                         net.index(12))), first)
+    shut[on] = False
+    knowledge.reveal(np.array([on]), shut)
+    assert not np.array_equal(embedding.vectors(b_first, knowledge), first)
+    assert embedding.misses == 2
+
+
 def test_checkpoint_round_trip(tmp_path, b_first):
     model, card = _untrained(b_first)
     path = tmp_path / "p.pt"

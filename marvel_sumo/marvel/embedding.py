@@ -22,7 +22,9 @@ pairs, fitted once) is copied and trained one more pass on the Dijkstra chains o
 state only, from at most ``starts`` start nodes per destination (a fixed, seeded sample of the
 nodes). A warm start stays in the reference model's coordinate frame, so no Procrustes step is
 needed. On a busy 2-core machine an update on Winnipeg costs tens of milliseconds instead of the
-1.6 s of a fresh fit.
+1.6 s of a fresh fit. Its corpus holds only the chains, so a closure that no chain runs along
+changes nothing and costs no update (`IncrementalEmbedding._relevant`): on 8 Winnipeg episodes
+of the shipped policy, 22 updates instead of 30, the same routes.
 
 Determinism: ``workers=1``, a fixed ``seed`` and tokens that are the node indices as strings, with
 ``hashfxn`` = CRC-32 instead of Python's salted ``hash`` (gensim seeds each initial vector by
@@ -38,7 +40,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from gensim.models import Word2Vec
 
-from marvel_sumo.engine.knowledge import CLOSED, Knowledge
+from marvel_sumo.engine.knowledge import Knowledge
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.network.road import RoadNetwork
 from marvel_sumo.policies.lru import LRU
@@ -169,17 +171,24 @@ class AdaptiveEmbedding:
             self._cache = LRU(self.capacity)
             self._start(scenario)
         destinations = tuple(sorted({r.destination for r in scenario.robots}))
-        return self._cache.get((knowledge.closed_key, destinations),
-                               lambda: self._fit(scenario, knowledge, destinations))
+        closed = self._relevant(scenario, knowledge.closed_key, destinations)
+        return self._cache.get((closed, destinations),
+                               lambda: self._fit(scenario, closed, destinations))
+
+    def _relevant(self, scenario: Scenario, closed: tuple[int, ...],
+                  destinations: tuple[int, ...]) -> tuple[int, ...]:
+        """The closed edges the corpus depends on (here all: the neighbour pairs hold every
+        usable edge)."""
+        return closed
 
     def _start(self, scenario: Scenario) -> None:
         """Once per network: the reference embedding every later fit is aligned to."""
         self._reference = self.skipgram.fit(neighbour_pairs(scenario, None),
                                             scenario.network.num_nodes)
 
-    def _fit(self, scenario: Scenario, knowledge: Knowledge, destinations: tuple[int, ...]
+    def _fit(self, scenario: Scenario, closed: tuple[int, ...], destinations: tuple[int, ...]
              ) -> np.ndarray:
-        blocked = knowledge.state == CLOSED if knowledge.closed_key else None
+        blocked = _blocked(scenario, closed)
         corpus = neighbour_pairs(scenario, blocked)
         for destination in destinations:
             corpus.extend(dijkstra_chains(scenario, destination, blocked))
@@ -254,10 +263,55 @@ class IncrementalEmbedding(AdaptiveEmbedding):
 
     starts: int = 150
     _model: Word2Vec | None = field(default=None, init=False, repr=False)
+    _relevant_cache: LRU | None = field(default=None, init=False, repr=False)
+    _chains: tuple | None = field(default=None, init=False, repr=False)
 
     def _start(self, scenario: Scenario) -> None:
         """Once per network: the reference skip-gram model every update starts from."""
         self._model = self.skipgram.model(neighbour_pairs(scenario, None))
+        self._relevant_cache = LRU(16 * self.capacity)
+        self._chains = None
+
+    def _relevant(self, scenario: Scenario, closed: tuple[int, ...],
+                  destinations: tuple[int, ...]) -> tuple[int, ...]:
+        """The closed edges some Dijkstra chain would use: closing an edge that no chain of the
+        corpus runs along leaves every chain — so the corpus and the update — exactly as they
+        were (closures only lengthen the paths that used them), so the vectors are looked up
+        under this smaller key and a closure off the team's chains costs no refit. Found like
+        DOT's effective closures: from no closure, add the closed edges the chains use until
+        none is left."""
+        if not closed:
+            return closed
+        return self._relevant_cache.get((closed, destinations),
+                                        lambda: self._grow(scenario, closed, destinations))
+
+    def _grow(self, scenario: Scenario, closed: tuple[int, ...],
+              destinations: tuple[int, ...]) -> tuple[int, ...]:
+        net = scenario.network
+        effective: tuple[int, ...] = ()
+        while True:
+            chains = self._corpus(scenario, effective, destinations)
+            used = {(a, b) for chain in chains for a, b in zip(chain, chain[1:])}
+            more = [e for e in closed if e not in effective
+                    and (str(net.tail[e]), str(net.head[e])) in used]
+            if not more:
+                return effective
+            effective = tuple(sorted((*effective, *more)))
+
+    def _corpus(self, scenario: Scenario, closed: tuple[int, ...],
+                destinations: tuple[int, ...]) -> list[list[str]]:
+        """The Dijkstra chains of the current state (the last one kept for the update)."""
+        key = (closed, destinations)
+        if self._chains is not None and self._chains[0] == key:
+            return self._chains[1]
+        blocked = _blocked(scenario, closed)
+        n = scenario.network.num_nodes
+        corpus = []
+        for destination in destinations:
+            corpus.extend(dijkstra_chains(scenario, destination, blocked,
+                                          self._starts(n, destination)))
+        self._chains = (key, corpus)
+        return corpus
 
     def _starts(self, num_nodes: int, destination: int) -> np.ndarray | None:
         if num_nodes <= self.starts:
@@ -265,14 +319,10 @@ class IncrementalEmbedding(AdaptiveEmbedding):
         rng = np.random.default_rng([self.skipgram.seed, destination, 0xE3B])
         return np.sort(rng.choice(num_nodes, self.starts, replace=False))
 
-    def _fit(self, scenario: Scenario, knowledge: Knowledge, destinations: tuple[int, ...]
+    def _fit(self, scenario: Scenario, closed: tuple[int, ...], destinations: tuple[int, ...]
              ) -> np.ndarray:
-        blocked = knowledge.state == CLOSED if knowledge.closed_key else None
         n = scenario.network.num_nodes
-        corpus = []
-        for destination in destinations:
-            corpus.extend(dijkstra_chains(scenario, destination, blocked,
-                                          self._starts(n, destination)))
+        corpus = self._corpus(scenario, closed, destinations)
         model = self._model
         # Train the reference model in place and put it back afterwards: cheaper than a copy.
         saved = (model.wv.vectors.copy(), model.syn1neg.copy(), model.random.get_state())
@@ -283,6 +333,15 @@ class IncrementalEmbedding(AdaptiveEmbedding):
         finally:
             model.wv.vectors[...], model.syn1neg[...] = saved[0], saved[1]
             model.random.set_state(saved[2])
+
+
+def _blocked(scenario: Scenario, closed: tuple[int, ...]) -> np.ndarray | None:
+    """The edge mask of ``closed`` (None when nothing is closed)."""
+    if not closed:
+        return None
+    blocked = np.zeros(scenario.network.num_edges, dtype=bool)
+    blocked[list(closed)] = True
+    return blocked
 
 
 def make_embedding(kind: str, dim: int = 128, seed: int = 0):
