@@ -4,11 +4,14 @@ from __future__ import annotations
 
 import json
 
+import numpy as np
 import pytest
 import torch
 
 from marvel_sumo.cli import main
 from marvel_sumo.engine import GraphEngine
+from marvel_sumo.engine.world import World
+from marvel_sumo.errors import MarvelError
 from marvel_sumo.evaluate import Scoreboard, episode_seeds
 from marvel_sumo.marvel.checkpoint import build_model, load_checkpoint
 from marvel_sumo.marvel.config import TrainConfig
@@ -67,17 +70,28 @@ def test_train_rejects_bad_options(tmp_path, capsys):
     assert main(["train", "scenarios/illustrative_b_first.toml", "-o", str(tmp_path / "x.pt"),
                  "--expert", "oracle", "--no-progress"]) == 2
     assert "expert must be" in capsys.readouterr().err
+    with pytest.raises(MarvelError, match="needs scenario files"):
+        TrainConfig(expert="team-dp", teams="random").check()
 
 
 @pytest.mark.parametrize("scenario, detour", [("b_first", True), ("a_first", False)])
 def test_shipped_illustrative_policy_reproduces_the_team_behaviour(request, scenario, detour):
+    """The exact team policy's behaviour (team-dp): with B first, A detours through node 13
+    while it reaches node 10 early (by t ≈ 1.04) and goes straight when late; with A first it
+    goes straight."""
     s = request.getfixturevalue(scenario)
+    net = s.network
     policy = PolicySpec("marvel").build()
     engine = GraphEngine()
-    through_13 = sum(s.network.index(13) in engine.run_episode(s, policy, seed).robots[0].path
-                     for seed in episode_seeds(0, 200))
-    share = through_13 / 200
-    assert share >= 0.9 if detour else share <= 0.1
+    seeds = list(episode_seeds(0, 200))
+    first = net.edge(net.index(9), net.index(10))
+    early = np.array([World(s, seed).cost(0, first, 0) <= 1.04 for seed in seeds])
+    through_13 = np.array([net.index(13) in engine.run_episode(s, policy, seed).robots[0].path
+                           for seed in seeds])
+    if detour:
+        assert through_13[early].mean() >= 0.9 and through_13[~early].mean() <= 0.3
+    else:
+        assert through_13.mean() <= 0.1
 
 
 def _detour_share(policy, jobs, episodes=40):

@@ -66,6 +66,10 @@ class TrainConfig:
                               f"{self.expert!r}")
         if self.teams not in ("random", "scenario"):
             raise MarvelError(f"teams must be 'random' or 'scenario', got {self.teams!r}")
+        if self.expert == "team-dp" and self.teams != "scenario":
+            raise MarvelError("expert team-dp (the exact team program) needs scenario files of "
+                              "small scenarios, e.g. scenarios/illustrative_b_first.toml; on a "
+                              "network's fresh missions use dot-rollout or rollout")
         if self.missions not in ("random", "scout", "mirror", "mixed"):
             raise MarvelError("missions must be one of random, scout, mirror, mixed, got "
                               f"{self.missions!r}")
