@@ -79,7 +79,7 @@ class TeamProgram:
             tail, head = net.node_ids[net.tail[zero[0]]], net.node_ids[net.head[zero[0]]]
             raise MarvelError(f"team-dp: edge {tail}->{head} can take less than one bin "
                               f"(δ = {self.grid.delta:g}); use more bins (--set bins=...)")
-        # per edge: q[a] and the hazard q[a] / P(k ≥ a), indexed by elapsed bins a
+        # per edge: the hazard q[a] / P(k ≥ a) of arriving after a bins, indexed by a
         self.hazard = []
         for e in range(net.num_edges):
             k, q = costs.of(e)
