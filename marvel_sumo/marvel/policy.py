@@ -126,13 +126,13 @@ class MarvelPolicy:
 
     def probabilities(self, obs: Observation) -> np.ndarray:
         """π(· | s) over ``obs.choices``."""
-        with torch.no_grad():
+        with torch.inference_mode():
             return torch.softmax(self.model(self._builder.build(obs)), dim=0).numpy()
 
     def decide(self, obs: Observation) -> int:
         if len(obs.choices) == 1:
             return int(obs.choices[0])
-        with torch.no_grad():
+        with torch.inference_mode():  # ~20 % less framework overhead than no_grad
             logits = self.model(self._builder.build(obs))
             if self.sample:
                 index = int(torch.multinomial(torch.softmax(logits, 0), 1,
