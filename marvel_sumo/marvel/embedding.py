@@ -275,8 +275,9 @@ class IncrementalEmbedding(AdaptiveEmbedding):
     def _relevant(self, scenario: Scenario, closed: tuple[int, ...],
                   destinations: tuple[int, ...]) -> tuple[int, ...]:
         """The closed edges some Dijkstra chain would use: closing an edge that no chain of the
-        corpus runs along leaves every chain — so the corpus and the update — exactly as they
-        were (closures only lengthen the paths that used them), so the vectors are looked up
+        corpus runs along leaves every chain — so the corpus and the update — as they were
+        (closures only lengthen the paths that used them; up to how Dijkstra breaks a tie
+        between equally short paths, never seen to differ), so the vectors are looked up
         under this smaller key and a closure off the team's chains costs no refit. Found like
         DOT's effective closures: from no closure, add the closed edges the chains use until
         none is left."""
