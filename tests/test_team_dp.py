@@ -38,7 +38,7 @@ def test_a_detours_only_while_it_can_afford_to(b_first, a_first):
     assert int(net.node_ids[net.head[policy.decide(at_node_10(a_first, 0.9))]]) == 11
 
 
-def test_engine_episodes_beat_the_one_step_expert_on_common_seeds(b_first):
+def test_engine_episodes_beat_let_on_common_seeds(b_first):
     seeds = list(episode_seeds(3, 600))
     dp = np.array([r.team_sota for r in run_episodes(b_first, PolicySpec("team-dp",
                                                                          {"bins": "120"}), seeds)])
