@@ -236,3 +236,14 @@ def test_sizes_are_per_network_and_rollout_skips_the_costly_networks():
                                        policies=("let",), illustrative_episodes=0,
                                        ablations="/nonexistent", scouts=0, mirrors=0))
     assert len(override) == 2 * 2 * 3
+
+
+def test_share_by_time_plot(tmp_path):
+    from marvel_sumo.bench.plots import share_by_time
+    rng = np.random.default_rng(0)
+    times = rng.uniform(0.8, 1.2, 2000)
+    path = tmp_path / "timing.png"
+    share_by_time(times, {"marvel": times < 1.0, "expert": np.ones(2000, bool)},
+                  np.arange(0.8, 1.21, 0.05), "t", "x", "y", path)
+    assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert [f.name for f in tmp_path.iterdir()] == ["timing.png"]  # no temporary left

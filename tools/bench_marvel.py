@@ -2,6 +2,7 @@
 
     python tools/bench_marvel.py latency [--networks SiouxFalls Winnipeg] [--episodes 20]
     python tools/bench_marvel.py illustrative [--episodes 2000] [--policies ...] [--checkpoint F]
+                                              [--plot FILE.png]
     python tools/bench_marvel.py heldout [--network SiouxFalls] [--kind random|scout|mirror]
                                          [--teams 20] [--episodes 100] [--checkpoint FILE]
     python tools/bench_marvel.py ablations [--train-episodes 1500] [--out DIR]   # Table I
@@ -33,6 +34,7 @@ import torch  # noqa: E402
 
 from marvel_sumo.engine import GraphEngine  # noqa: E402
 from marvel_sumo.engine.world import World  # noqa: E402
+from marvel_sumo.bench.plots import share_by_time  # noqa: E402
 from marvel_sumo.evaluate import episode_seeds, mean_interval, run_episodes  # noqa: E402
 from marvel_sumo.scenario.missions import mission_and_situation  # noqa: E402
 from marvel_sumo.scenario.split import HELD_OUT  # noqa: E402
@@ -137,7 +139,8 @@ def _line(name: str, scores: np.ndarray, marvel: np.ndarray | None, wall: float)
 def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
              marvel: PolicySpec | None = None, cache: Path | None = None,
              passes: Passes = None, detours: tuple[str, ...] = (),
-             split: tuple[str, np.ndarray] | None = None) -> dict:
+             split: tuple[str, np.ndarray] | None = None,
+             passed: dict[str, np.ndarray | None] | None = None) -> dict:
     """Per policy: the concatenated per-episode team scores over all jobs (same seeds).
 
     With ``cache``, the scores of the non-learned policies are kept in ``cache`` (a .npy per
@@ -145,10 +148,10 @@ def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
     retraining only evaluates MARVEL again. With ``passes``, prints the detour share of
     MARVEL and of the policies in ``detours``, from the same episodes as their scores; with
     ``split`` (a label and a boolean per episode), also among the episodes where it holds and
-    where it does not.
+    where it does not. ``passed``, when given, receives each policy's passes.
     """
     scores: dict[str, np.ndarray] = {}
-    passed: dict[str, np.ndarray | None] = {}
+    passed = {} if passed is None else passed
     walls: dict[str, float] = {}
     specs = {name: spec_of(name) for name in names}
     if marvel is not None:
@@ -201,10 +204,19 @@ def illustrative(args) -> None:
         # (team-dp: with B first the detour pays only while A is early there)
         net = scenario.network
         first = net.edge(net.index(9), net.index(10))
-        early = np.array([World(scenario, s).cost(0, first, 0) <= _EARLY_AT_10 for s in seeds])
+        at_10 = np.array([World(scenario, s).cost(0, first, 0) for s in seeds])
+        passed: dict[str, np.ndarray | None] = {}
         _compare([(scenario, seeds)], names[1:], marvel, passes=[(0, net.index(13))],
                  detours=tuple(names[1:]),
-                 split=(f"A at node 10 by t = {_EARLY_AT_10:g}", early))
+                 split=(f"A at node 10 by t = {_EARLY_AT_10:g}", at_10 <= _EARLY_AT_10),
+                 passed=passed)
+        if args.plot and which == "b_first":
+            share_by_time(at_10, {k: v for k, v in passed.items() if v is not None},
+                          np.arange(0.80, 1.26, 0.025),
+                          "illustrative, B first: when does robot A detour via node 13?",
+                          "time robot A reaches node 10", "share of episodes detouring",
+                          Path(args.plot))
+            print(f"  wrote {args.plot}")
 
 
 def _heldout_jobs(args, kind: str, tf: float | None
@@ -279,6 +291,8 @@ def main() -> None:
     p.add_argument("--policies", nargs="*", default=None,
                    help="policies besides MARVEL (default: every registered one)")
     p.add_argument("--checkpoint", default="")
+    p.add_argument("--plot", default="",
+                   help="write B first's detour share against A's time at node 10 (PNG)")
     p.set_defaults(func=illustrative)
     p = sub.add_parser("heldout")
     p.add_argument("--network", default="SiouxFalls")

@@ -76,3 +76,29 @@ def on_time_vs_budget(curves: dict[str, dict[str, dict[float, float]]], path: Pa
         panel.set_ylim(0, 1)
     axes[0][-1].legend(fontsize=7, loc="upper left")
     _save(figure, path)
+
+
+def share_by_time(times: np.ndarray, shares: dict[str, np.ndarray], edges: np.ndarray,
+                  title: str, xlabel: str, ylabel: str, path: Path) -> None:
+    """One line per method: the share of episodes with ``shares[method]`` true, per bin of
+    ``times`` (bins ``edges``; bins holding fewer than 30 episodes are left out)."""
+    plt = _pyplot()
+    figure, axes = plt.subplots(figsize=(6, 3.6), constrained_layout=True)
+    which = np.digitize(times, edges) - 1
+    centres = (edges[:-1] + edges[1:]) / 2
+    for method, hits in shares.items():
+        counts = np.bincount(which[(which >= 0) & (which < len(centres))],
+                             minlength=len(centres))
+        total = np.bincount(which[(which >= 0) & (which < len(centres))],
+                            weights=hits[(which >= 0) & (which < len(centres))].astype(float),
+                            minlength=len(centres))
+        keep = counts >= 30
+        style = dict(linewidth=2.5, color="black") if method == "marvel" else {}
+        axes.plot(centres[keep], total[keep] / counts[keep], marker="o", markersize=3,
+                  label=method, **style)
+    axes.set_title(title)
+    axes.set_xlabel(xlabel)
+    axes.set_ylabel(ylabel)
+    axes.set_ylim(-0.02, 1.02)
+    axes.legend(fontsize=8)
+    _save(figure, path)
