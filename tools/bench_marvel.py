@@ -139,19 +139,19 @@ def _line(name: str, scores: np.ndarray, marvel: np.ndarray | None, wall: float)
 def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
              marvel: PolicySpec | None = None, cache: Path | None = None,
              passes: Passes = None, detours: tuple[str, ...] = (),
-             split: tuple[str, np.ndarray] | None = None,
-             passed: dict[str, np.ndarray | None] | None = None) -> dict:
-    """Per policy: the concatenated per-episode team scores over all jobs (same seeds).
+             split: tuple[str, np.ndarray] | None = None) -> tuple[dict, dict]:
+    """Per policy: the concatenated per-episode team scores over all jobs (same seeds), and
+    (with ``passes``) whether each episode's robot passed its node, else None.
 
     With ``cache``, the scores of the non-learned policies are kept in ``cache`` (a .npy per
     policy and job list, and one of the passes with ``passes``), so re-running after
     retraining only evaluates MARVEL again. With ``passes``, prints the detour share of
     MARVEL and of the policies in ``detours``, from the same episodes as their scores; with
     ``split`` (a label and a boolean per episode), also among the episodes where it holds and
-    where it does not. ``passed``, when given, receives each policy's passes.
+    where it does not.
     """
     scores: dict[str, np.ndarray] = {}
-    passed = {} if passed is None else passed
+    passed: dict[str, np.ndarray | None] = {}
     walls: dict[str, float] = {}
     specs = {name: spec_of(name) for name in names}
     if marvel is not None:
@@ -188,7 +188,7 @@ def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
             text += (f"   {label}: {shares[where].mean():.1%} of {where.sum()}, otherwise "
                      f"{shares[~where].mean():.1%} of {(~where).sum()}")
         print(text)
-    return scores
+    return scores, passed
 
 
 def illustrative(args) -> None:
@@ -205,11 +205,10 @@ def illustrative(args) -> None:
         net = scenario.network
         first = net.edge(net.index(9), net.index(10))
         at_10 = np.array([World(scenario, s).cost(0, first, 0) for s in seeds])
-        passed: dict[str, np.ndarray | None] = {}
-        _compare([(scenario, seeds)], names[1:], marvel, passes=[(0, net.index(13))],
-                 detours=tuple(names[1:]),
-                 split=(f"A at node 10 by t = {_EARLY_AT_10:g}", at_10 <= _EARLY_AT_10),
-                 passed=passed)
+        _, passed = _compare([(scenario, seeds)], names[1:], marvel,
+                             passes=[(0, net.index(13))], detours=tuple(names[1:]),
+                             split=(f"A at node 10 by t = {_EARLY_AT_10:g}",
+                                    at_10 <= _EARLY_AT_10))
         if args.plot and which == "b_first":
             share_by_time(at_10, {k: v for k, v in passed.items() if v is not None},
                           np.arange(0.80, 1.26, 0.025),

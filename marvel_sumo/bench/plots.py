@@ -84,15 +84,14 @@ def share_by_time(times: np.ndarray, shares: dict[str, np.ndarray], edges: np.nd
     ``times`` (bins ``edges``; bins holding fewer than 30 episodes are left out)."""
     plt = _pyplot()
     figure, axes = plt.subplots(figsize=(6, 3.6), constrained_layout=True)
-    which = np.digitize(times, edges) - 1
     centres = (edges[:-1] + edges[1:]) / 2
+    which = np.digitize(times, edges) - 1
+    inside = (which >= 0) & (which < len(centres))
+    counts = np.bincount(which[inside], minlength=len(centres))
+    keep = counts >= 30
     for method, hits in shares.items():
-        counts = np.bincount(which[(which >= 0) & (which < len(centres))],
-                             minlength=len(centres))
-        total = np.bincount(which[(which >= 0) & (which < len(centres))],
-                            weights=hits[(which >= 0) & (which < len(centres))].astype(float),
+        total = np.bincount(which[inside], weights=hits[inside].astype(float),
                             minlength=len(centres))
-        keep = counts >= 30
         style = dict(linewidth=2.5, color="black") if method == "marvel" else {}
         axes.plot(centres[keep], total[keep] / counts[keep], marker="o", markersize=3,
                   label=method, **style)

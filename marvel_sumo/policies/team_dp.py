@@ -40,6 +40,7 @@ from marvel_sumo.engine.knowledge import CLOSED, OPEN, UNKNOWN
 from marvel_sumo.engine.observation import ARRIVED, DECIDING, FAILED, Observation
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.policies.base import register
+from marvel_sumo.policies.lru import same_costs
 from marvel_sumo.policies.time_grid import BinnedCosts, TimeGrid
 from marvel_sumo.scenario.model import Scenario
 from marvel_sumo.validate import ranged
@@ -248,9 +249,7 @@ class TeamProgram:
 
 def _same_problem(a: Scenario, b: Scenario) -> bool:
     """Whether two scenarios pose the same team problem (so one program serves both)."""
-    return a is b or (a.network is b.network and a.robots == b.robots
-                      and np.array_equal(a.p, b.p) and np.array_equal(a.mu, b.mu)
-                      and np.array_equal(a.sigma, b.sigma) and a.cost == b.cost)
+    return a is b or (same_costs(a, b) and a.robots == b.robots and np.array_equal(a.p, b.p))
 
 
 def _reachable(tail: np.ndarray, head: np.ndarray, n: int) -> np.ndarray:
