@@ -62,7 +62,9 @@ def test_decision_input_and_logit_shapes(b_first):
             n, m = d.x.shape[0], d.edge_index.shape[1]
             assert n <= net.num_nodes and d.x.shape[1] == 16 + len(NODE_FEATURES)
             assert d.context.shape == (16 + len(NODE_FEATURES),)
-            assert m <= 2 * net.num_edges and int(d.edge_index.max()) < n
+            assert m <= 2 * net.num_edges + n and int(d.edge_index.max()) < n
+            loops = d.edge_index[0] == d.edge_index[1]  # one per node, added for GATConv
+            assert sorted(d.edge_index[0][loops].tolist()) == list(range(n))
             assert d.edge_attr.shape == (m, len(EDGE_FEATURES))
             assert d.choice_attr.shape == (len(obs.choices), len(CHOICE_FEATURES))
             logits = model(d)
@@ -72,6 +74,40 @@ def test_decision_input_and_logit_shapes(b_first):
 
     GraphEngine().run_episode(b_first, Probe(), 3)
     assert max(seen) > 1
+
+
+def test_self_loops_in_the_input_are_the_ones_gatconv_adds(b_first):
+    """The builder adds each node's self-loop once (mean incoming edge features); each GAT
+    layer then runs without its own, as checkpoints trained with GATConv's loops expect."""
+    from torch_geometric.nn import GATConv
+
+    model, card = _untrained(b_first)
+    policy = MarvelPolicy.from_model(model, card)
+    policy.reset(b_first, 0)
+    seen = []
+
+    class Probe:
+        name = "probe"
+
+        def reset(self, scenario, seed):
+            policy.reset(scenario, seed)
+
+        def decide(self, obs):
+            d = policy._builder.build(obs)
+            links = d.edge_index[0] != d.edge_index[1]
+            conv = model.convs[0]
+            own = GATConv(conv.in_channels, conv.out_channels, heads=conv.heads,
+                          edge_dim=len(EDGE_FEATURES))  # adds and fills its loops itself
+            own.load_state_dict(conv.state_dict())
+            h = torch.randn(d.x.shape[0], conv.in_channels)
+            with torch.no_grad():
+                expected = own(h, d.edge_index[:, links], d.edge_attr[links])
+                got = conv(h, d.edge_index, d.edge_attr)
+            seen.append(bool(torch.allclose(got, expected, atol=1e-5)))
+            return policy.decide(obs)
+
+    GraphEngine().run_episode(b_first, Probe(), 3)
+    assert seen and all(seen)
 
 
 def test_never_picks_a_closed_or_absent_edge(b_first):

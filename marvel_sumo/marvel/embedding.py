@@ -49,6 +49,7 @@ from marvel_sumo.scenario.model import Scenario
 logging.getLogger("gensim").setLevel(logging.WARNING)
 
 _MAX_REPEAT = 4
+_CORPORA = 16  # Dijkstra-chain corpora kept by the incremental embedding
 
 
 def stable_hash(token: str) -> int:
@@ -264,13 +265,13 @@ class IncrementalEmbedding(AdaptiveEmbedding):
     starts: int = 150
     _model: Word2Vec | None = field(default=None, init=False, repr=False)
     _relevant_cache: LRU | None = field(default=None, init=False, repr=False)
-    _chains: tuple | None = field(default=None, init=False, repr=False)
+    _chains: LRU | None = field(default=None, init=False, repr=False)
 
     def _start(self, scenario: Scenario) -> None:
         """Once per network: the reference skip-gram model every update starts from."""
         self._model = self.skipgram.model(neighbour_pairs(scenario, None))
         self._relevant_cache = LRU(16 * self.capacity)
-        self._chains = None
+        self._chains = LRU(_CORPORA)
 
     def _relevant(self, scenario: Scenario, closed: tuple[int, ...],
                   destinations: tuple[int, ...]) -> tuple[int, ...]:
@@ -301,17 +302,19 @@ class IncrementalEmbedding(AdaptiveEmbedding):
 
     def _corpus(self, scenario: Scenario, closed: tuple[int, ...],
                 destinations: tuple[int, ...]) -> list[list[str]]:
-        """The Dijkstra chains of the current state (the last one kept for the update)."""
-        key = (closed, destinations)
-        if self._chains is not None and self._chains[0] == key:
-            return self._chains[1]
+        """The Dijkstra chains of a state (the last few kept: `_grow` revisits its smaller
+        closure sets on every new closure)."""
+        return self._chains.get((closed, destinations),
+                                lambda: self._chains_of(scenario, closed, destinations))
+
+    def _chains_of(self, scenario: Scenario, closed: tuple[int, ...],
+                   destinations: tuple[int, ...]) -> list[list[str]]:
         blocked = _blocked(scenario, closed)
         n = scenario.network.num_nodes
         corpus = []
         for destination in destinations:
             corpus.extend(dijkstra_chains(scenario, destination, blocked,
                                           self._starts(n, destination)))
-        self._chains = (key, corpus)
         return corpus
 
     def _starts(self, num_nodes: int, destination: int) -> np.ndarray | None:

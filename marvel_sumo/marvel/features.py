@@ -51,8 +51,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse as sp
 import torch
+from torch_geometric.utils import add_self_loops
 
-from marvel_sumo.engine.knowledge import CLOSED, OPEN, UNKNOWN
+from marvel_sumo.engine.knowledge import CLOSED, OPEN, UNKNOWN, Knowledge
 from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
 from marvel_sumo.policies.dot import DOT
 from marvel_sumo.policies.expert import ToGoCache, on_time_surrogate, path_value, robot_state
@@ -75,8 +76,10 @@ class DecisionInput:
     """Tensors of one decision: a graph plus the current node and the choices to score."""
 
     x: torch.Tensor            # [n, F] node features of the ball around the current node
-    edge_index: torch.Tensor   # [2, m] links of the ball and their reverses (local indices)
-    edge_attr: torch.Tensor    # [m, len(EDGE_FEATURES)]
+    edge_index: torch.Tensor   # [2, m] links of the ball, their reverses and a self-loop per
+    #                            node (local indices; GATConv's own loops, added once here)
+    edge_attr: torch.Tensor    # [m, len(EDGE_FEATURES)] (a self-loop's: the mean of its
+    #                            node's incoming links', GATConv's fill_value="mean")
     current: int               # the node the robot stands on (local index)
     choice_heads: torch.Tensor  # [C] head node of each choice (local indices)
     choice_attr: torch.Tensor  # [C, len(CHOICE_FEATURES)]
@@ -118,7 +121,10 @@ class FeatureBuilder:
         self._dot_serves: Scenario | None = None
 
     def reset(self, scenario: Scenario, seed: int) -> None:
-        """A new episode of ``scenario`` (the DOT features' tables depend on its budgets)."""
+        """A new episode of ``scenario``: the embedding of the team's destinations with nothing
+        revealed, and the DOT features' tables (they depend on the budgets), computed now, as
+        the first decision would, so that work is not in its latency."""
+        self.embedding.vectors(scenario, Knowledge(scenario.p))
         if self._dot is not None:
             self._dot.reset(scenario, seed)
             self._dot.prepare(scenario)
@@ -210,12 +216,14 @@ class FeatureBuilder:
         inside = self.ball(obs.node)
         local = np.full(n, -1, dtype=np.int64)
         local[inside] = np.arange(int(inside.sum()))
-        keep = inside[self._source] & inside[self._target]
+        keep = inside[self._source] & inside[self._target] & (self._source != self._target)
         x = x.astype(np.float32)
-        return DecisionInput(x=torch.from_numpy(x[inside]),
-                             edge_index=torch.from_numpy(np.stack([local[self._source[keep]],
-                                                                   local[self._target[keep]]])),
-                             edge_attr=torch.from_numpy(edge_attr[keep].astype(np.float32)),
+        edge_index, edge_attr = add_self_loops(
+            torch.from_numpy(np.stack([local[self._source[keep]], local[self._target[keep]]])),
+            torch.from_numpy(edge_attr[keep].astype(np.float32)), fill_value="mean",
+            num_nodes=int(inside.sum()))
+        return DecisionInput(x=torch.from_numpy(x[inside]), edge_index=edge_index,
+                             edge_attr=edge_attr,
                              current=int(local[obs.node]),
                              choice_heads=torch.from_numpy(local[heads]),
                              choice_attr=torch.from_numpy(choice_attr.astype(np.float32)),

@@ -58,8 +58,10 @@ class MarvelNet(nn.Module):
         self.hidden = hidden
         self.clip = clip
         self.encode = nn.Linear(node_dim, hidden)
+        # the self-loops are in the input (`DecisionInput`: added once, not once per layer)
         self.convs = nn.ModuleList(
-            GATConv(hidden, hidden // heads, heads=heads, edge_dim=len(EDGE_FEATURES))
+            GATConv(hidden, hidden // heads, heads=heads, edge_dim=len(EDGE_FEATURES),
+                    add_self_loops=False)
             if attention else GCNConv(hidden, hidden) for _ in range(layers))
         self.norms = nn.ModuleList(nn.LayerNorm(hidden) for _ in range(layers))
         self.attention = attention

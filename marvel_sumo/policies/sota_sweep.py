@@ -91,7 +91,9 @@ def sweep(flat, horizon, n, n_nodes, tolerance, later_from, later_base, later_q,
 
     The fixed-point rounds re-evaluate only the groups holding an active zero-bin edge: every
     other group's edges get a backup of exactly 0 added, so its value stays node_value(total),
-    as in the numpy loop, which recomputes it."""
+    as in the numpy loop, which recomputes it. After the first round, only the groups with an
+    edge whose value changed in the last round (the rest would repeat their value exactly):
+    Winnipeg's aware tables take ~10 rounds a layer, most of them settling a few groups."""
     used = np.zeros(n, dtype=np.bool_)
     count = len(starts)
     starts = np.append(starts, n)  # group g holds the edges starts[g]:starts[g + 1]
@@ -110,6 +112,8 @@ def sweep(flat, horizon, n, n_nodes, tolerance, later_from, later_base, later_q,
     term = np.zeros(width)
     is_coupled = np.zeros(count, dtype=np.bool_)
     coupled = np.zeros(count, dtype=np.int64)
+    is_dirty = np.zeros(count, dtype=np.bool_)
+    dirty = np.zeros(count, dtype=np.int64)
     n_coupled = 0
     is_touched = np.zeros(n, dtype=np.bool_)
     touched = np.zeros(n, dtype=np.int64)
@@ -138,26 +142,38 @@ def sweep(flat, horizon, n, n_nodes, tolerance, later_from, later_base, later_q,
             total[later_pos[i]] += later_q[i] * flat[later_base[i] + r]
         _values(total, every, count, starts, uncertain_row, index, valid, p, best, v, order, term)
         with_same[:] = total
+        # `dirty[:n_dirty]`: the groups a round re-evaluates. A group none of whose edges'
+        # values changed since the last round would give its last value again, bit for bit,
+        # so only the first round evaluates every coupled group
+        n_dirty = n_coupled
+        dirty[:n_coupled] = coupled[:n_coupled]
         for round_ in range(n_nodes if m_same else 0):
             if round_ == 0:
                 for g in range(count):
                     flat[nodes_at[g] + r] = best[g]
             else:
-                for c in range(n_coupled):
-                    g = coupled[c]
+                for c in range(n_dirty):
+                    g = dirty[c]
                     flat[nodes_at[g] + r] = best[g]
+                n_dirty = 0
             for c in range(n_touched):
                 extra[touched[c]] = 0.0
             for i in range(m_same):
                 extra[same_pos[i]] += same_q[i] * flat[same_base[i] + r]
             for c in range(n_touched):
                 e = touched[c]
-                with_same[e] = total[e] + extra[e]
-            _values(with_same, coupled, n_coupled, starts, uncertain_row, index, valid, p, again,
-                    v, order, term)
+                value = total[e] + extra[e]
+                if round_ > 0 and value != with_same[e] and not is_dirty[group[e]]:
+                    is_dirty[group[e]] = True
+                    dirty[n_dirty] = group[e]
+                    n_dirty += 1
+                with_same[e] = value
+            _values(with_same, dirty, n_dirty, starts, uncertain_row, index, valid, p, again, v,
+                    order, term)
             change = 0.0
-            for c in range(n_coupled):
-                g = coupled[c]
+            for c in range(n_dirty):
+                g = dirty[c]
+                is_dirty[g] = False
                 d = abs(again[g] - best[g])
                 if d > change:
                     change = d
