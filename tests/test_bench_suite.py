@@ -247,3 +247,40 @@ def test_share_by_time_plot(tmp_path):
                   np.arange(0.8, 1.21, 0.05), "t", "x", "y", path)
     assert path.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert [f.name for f in tmp_path.iterdir()] == ["timing.png"]  # no temporary left
+
+
+def test_sumo_cells_cover_team_cases_and_scout_missions():
+    config = SuiteConfig(networks=("SiouxFalls",), cases=1, scouts=1, mirrors=0,
+                         policies=("let",), illustrative_episodes=0, ablations="/nonexistent",
+                         sumo=True, sumo_policies=("let",), sumo_cases=1, sumo_scouts=2)
+    cells = suite_cells(config)
+    sumo = [c for c in cells if c.engine == "sumo"]
+    assert sorted((c.case.kind, c.case.index) for c in sumo) == [("scout", 0), ("scout", 1),
+                                                                 (TEAM, 0)]
+    # the graph side of scout 1 is not in the main comparison (1 scout), so it is added
+    extra = [c for c in cells if c.engine == "graph" and c.case.kind == "scout"]
+    assert sorted((c.case.index, c.episodes) for c in extra) == [(0, config.episodes),
+                                                                  (1, config.sumo_episodes)]
+
+
+def test_sumo_section_gives_marvel_s_lead_in_both_engines(tmp_path, monkeypatch):
+    import marvel_sumo.bench.cases as cases
+    from marvel_sumo.bench.cells import GRAPH, SUMO
+    monkeypatch.setattr(cases, "SCOUT_GENERATOR", f"{__name__}:fake_scout_mission")
+    cases._build.cache_clear()
+    scout = cases.scout_cases("illustrative", 1)[0]
+    cells = [Cell(scout, name, PolicySpec(name), 4, engine) for name in ("let", "marvel")
+             for engine in (GRAPH, SUMO)]
+    store = CellStore(tmp_path)
+    run_cells(cells, store, progress=False)
+    cases._build.cache_clear()
+    text = write_report(store, tmp_path / "docs", cells).read_text()
+    rows = {line.split(" | ")[2]: line.split(" | ") for line in text.splitlines()
+            if line.startswith("| illustrative | scout |")}
+    assert set(rows) == {"let", "marvel"}
+    assert rows["marvel"][-2:] == ["–", "– |"]  # no lead over itself
+    scores = {(c.policy, c.engine): store.record(c.key)["team_sota"] for c in cells}
+    for column, engine in ((-2, GRAPH), (-1, SUMO)):
+        lead = float(rows["let"][column].split()[0])
+        assert lead == pytest.approx(scores[("marvel", engine)] - scores[("let", engine)],
+                                     abs=1e-3)

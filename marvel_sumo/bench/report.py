@@ -80,8 +80,9 @@ class Results:
                 self.missions[case["kind"]][case["network"]][cell.policy][key] = cell.scores
             elif case["kind"] == ILLUSTRATIVE:
                 self.illustrative[case["network"]][cell.policy] = cell
-            if cell.engine == SUMO or case["kind"] == TEAM:
-                self.sumo[case["network"]][(cell.policy, cell.engine)][key] = cell.scores
+            if cell.engine == SUMO or case["kind"] in (TEAM, SCOUT):
+                self.sumo[(case["network"], case["kind"])][(cell.policy, cell.engine)][key] = \
+                    cell.scores
 
     def team_scores(self, network: str, tf: float, policy: str) -> Scores:
         """The main comparison's per-case scores (the most common episode count of the cell)."""
@@ -380,27 +381,39 @@ def _ablation_section(results: Results, folder: str) -> str:
 
 def _sumo_section(results: Results) -> str:
     """(e): SUMO cells against the graph engine's cells of the same cases, on the same seeds
-    (the graph side on the SUMO cells' episodes, the first ones of its own)."""
+    (the graph side on the SUMO cells' episodes, the first ones of its own), and MARVEL's
+    paired lead over each method in either engine."""
     rows = []
-    for network in sorted(results.sumo):
-        table = results.sumo[network]
-        for (policy, engine), sumo in sorted(table.items()):
-            if engine != SUMO:
-                continue
-            graph = {k: v[:len(sumo[k])] for k, v in table.get((policy, GRAPH), {}).items()
-                     if k in sumo}
+    for network, kind in sorted(results.sumo):
+        table = results.sumo[(network, kind)]
+        sumo_of = {policy: cells for (policy, engine), cells in table.items() if engine == SUMO}
+        if not sumo_of:
+            continue
+        graph_of = {policy: {k: v[:len(sumo[k])]
+                             for k, v in table.get((policy, GRAPH), {}).items() if k in sumo}
+                    for policy, sumo in sumo_of.items()}
+        for policy, sumo in sorted(sumo_of.items()):
+            graph = graph_of[policy]
             episodes = max(len(v) for v in sumo.values())
-            rows.append(f"| {network} | {policy} | {len(sumo)} × {episodes} | "
-                        f"{_fmt_few(estimate(list(graph.values())))} | "
+            lead = ["–", "–"]
+            if policy != MARVEL and MARVEL in sumo_of:
+                lead = [_fmt_few(paired(graph_of[MARVEL], graph), True),
+                        _fmt_few(paired(sumo_of[MARVEL], sumo), True)]
+            rows.append(f"| {network} | {_KIND_NAMES[kind]} | {policy} | {len(sumo)} × "
+                        f"{episodes} | {_fmt_few(estimate(list(graph.values())))} | "
                         f"{_fmt_few(estimate(list(sumo.values())))} | "
-                        f"{_fmt_few(paired(sumo, graph), True)} |")
+                        f"{_fmt_few(paired(sumo, graph), True)} | {lead[0]} | {lead[1]} |")
     if not rows:
         return "Not run (pass `--sumo`; SUMO episodes take seconds each)."
     head = [f"± is the 95 % half-width over cases, or, with fewer than {MIN_CASES} cases, with "
-            "the cases held fixed (marked *): it then speaks for these teams only.\n",
-            "| network | method | cases × episodes | graph engine | SUMO | SUMO − graph (paired "
-            "seeds) |", "|---|---|---|---|---|---|"]
+            "the cases held fixed (marked *): it then speaks for these missions only.\n",
+            "| network | missions | method | cases × episodes | graph engine | SUMO | SUMO − "
+            "graph (paired seeds) | MARVEL − method, graph | MARVEL − method, SUMO |",
+            "|---|---|---|---|---|---|---|---|---|"]
     return "\n".join(head + rows)
+
+
+_KIND_NAMES = {TEAM: "2-robot teams, tf 1.0", SCOUT: "scout"}
 
 
 def _fmt_few(e: Estimate, signed: bool = False) -> str:

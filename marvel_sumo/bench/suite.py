@@ -99,7 +99,9 @@ class SuiteConfig:
             first ``ablation_cases`` tf = 1.0 team cases (absent folder: the report says "not
             run").
         sumo: also run ``sumo_policies`` in SUMO on the first ``sumo_cases`` tf = 1.0 team
-            cases of ``sumo_networks`` (slow; off by default).
+            cases and the first ``sumo_scouts`` scout missions of ``sumo_networks`` (slow; off
+            by default). The scout missions are where the methods' routes differ (on the first
+            team cases every method took the same routes).
         sumo_bundle: the bundle folder the SUMO cells run in (e.g. one converted with
             ``--match-times equilibrium``, whose link times are the cost model's); None: the
             network's shipped or cached bundle at ``sumo_demand_scale``.
@@ -124,6 +126,7 @@ class SuiteConfig:
     sumo: bool = False
     sumo_networks: tuple[str, ...] = ("SiouxFalls",)
     sumo_cases: int = 2
+    sumo_scouts: int = 2
     sumo_episodes: int = 20
     sumo_policies: tuple[str, ...] = ("let", "reliable", "hop", "marvel")
     sumo_demand_scale: float | None = None
@@ -134,7 +137,8 @@ class SuiteConfig:
         """A few minutes: SiouxFalls, one case per tf, 20 episodes, every policy."""
         return replace(cls(networks=("SiouxFalls",), cases=1, episodes=20, screen_episodes=10,
                            scouts=1, mirrors=1,
-                           illustrative_episodes=200, sumo_cases=1, sumo_episodes=2), **changes)
+                           illustrative_episodes=200, sumo_cases=1, sumo_scouts=1,
+                           sumo_episodes=2), **changes)
 
     def size(self, network: str) -> NetworkSize:
         """The network's numbers of team cases per tf, scout and mirror missions."""
@@ -234,9 +238,13 @@ def _sumo_cells(config: SuiteConfig) -> list[Cell]:
                else (("demand_scale", config.sumo_demand_scale),))
     cells = []
     for network in config.sumo_networks:
-        for case in team_cases(network, config.sumo_cases, config.seed, (1.0,)):
-            covered = (network in config.networks and case.index < config.size(network).cases
-                       and 1.0 in config.tfs)
+        size = config.size(network)
+        chosen = [(case, case.index < size.cases and 1.0 in config.tfs)
+                  for case in team_cases(network, config.sumo_cases, config.seed, (1.0,))]
+        chosen += [(case, case.index < size.scouts)
+                   for case in scout_cases(network, config.sumo_scouts, config.seed)]
+        for case, in_main in chosen:
+            covered = network in config.networks and in_main
             for name in config.sumo_policies:
                 sumo = _cell(case, name, config.sumo_episodes, SUMO, options)
                 cells.append(sumo)

@@ -68,6 +68,8 @@ def _register_suite(family) -> None:
                    help="bundle folder for the SUMO cells (default: the network's own)")
     p.add_argument("--sumo-cases", type=validate.count, default=d.sumo_cases,
                    help=f"tf = 1.0 team cases run in SUMO (default {d.sumo_cases})")
+    p.add_argument("--sumo-scouts", type=_WHOLE, default=d.sumo_scouts,
+                   help=f"scout missions run in SUMO (default {d.sumo_scouts})")
     p.add_argument("--quick", action="store_true",
                    help="SiouxFalls, 1 case per tf, 20 episodes (a few minutes)")
     p.add_argument("--report", type=Path, default=None,
@@ -113,7 +115,8 @@ def run_suite(args) -> int:
                              episodes=args.episodes, scouts=args.scouts, mirrors=args.mirrors,
                              screen_episodes=args.screen_episodes,
                              illustrative_episodes=args.illustrative_episodes,
-                             sumo_cases=args.sumo_cases, **chosen)
+                             sumo_cases=args.sumo_cases, sumo_scouts=args.sumo_scouts,
+                             **chosen)
     cells = suite_cells(config)
     store = CellStore(args.output)
     if args.plan:
