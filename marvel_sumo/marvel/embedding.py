@@ -332,6 +332,9 @@ class IncrementalEmbedding(AdaptiveEmbedding):
         saved = (model.wv.vectors.copy(), model.syn1neg.copy(), model.random.get_state())
         try:
             if corpus:
+                # each update is one pass from the reference at its initial rate, by design:
+                # gensim's "alpha higher than previous training cycles" warning does not apply
+                model.min_alpha_yet_reached = model.alpha
                 model.train(corpus, total_examples=len(corpus), epochs=1)
             return self.skipgram.vectors(model, n)
         finally:
