@@ -2,7 +2,9 @@
 
 Encoder: a linear projection of the node features, then ``layers`` graph-attention layers
 (PyTorch Geometric ``GATConv``, 8 heads × 16 = 128 dimensions, edge features in the attention),
-each with a residual connection and layer normalisation:
+each with a residual connection and layer normalisation. The sum over u includes v itself: the
+input carries each node's self-loop (edge features: the mean of its incoming links', what
+``GATConv`` would add in each layer), added once per decision by the feature builder:
 
     e_vu = LeakyReLU(aᵀ[W h_v ‖ W h_u ‖ W_e x_vu])                      (eq. 9–10)
     α_vu = softmax_u(e_vu)                                             (eq. 11)
