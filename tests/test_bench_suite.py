@@ -276,9 +276,10 @@ def test_sumo_section_gives_marvel_s_lead_in_both_engines(tmp_path, monkeypatch)
     cases._build.cache_clear()
     text = write_report(store, tmp_path / "docs", cells).read_text()
     rows = {line.split(" | ")[2]: line.split(" | ") for line in text.splitlines()
-            if line.startswith("| illustrative | scout |")}
+            if line.startswith("| illustrative | scout missions |")}
     assert set(rows) == {"let", "marvel"}
     assert rows["marvel"][-2:] == ["–", "– |"]  # no lead over itself
+    assert "- In SUMO, scout missions of illustrative (1 × 4): MARVEL − let" in text
     scores = {(c.policy, c.engine): store.record(c.key)["team_sota"] for c in cells}
     for column, engine in ((-2, GRAPH), (-1, SUMO)):
         lead = float(rows["let"][column].split()[0])

@@ -222,6 +222,7 @@ def _headline(verdicts: list, results: Results) -> str:
                 diff = paired(table[MARVEL], table[best])
                 lines.append(f"- {kind.capitalize()} missions, {network}: MARVEL − {best} "
                              f"{_fmt(diff, True)} ({_verdict(diff)}).")
+    lines += _sumo_headline(results)
     for name, target in ILLUSTRATIVE_TARGETS.items():
         cells = results.illustrative.get(name, {})
         if MARVEL in cells:
@@ -245,10 +246,12 @@ def _exact_gap(cells: dict) -> Estimate | None:
     return estimate([a[:len(b)] - b[:len(a)]])
 
 
-def _verdict(diff: Estimate) -> str:
-    if diff.cases and diff.mean - _half(diff) > 0:
+def _verdict(diff: Estimate, few: bool = False) -> str:
+    """Ahead, behind or within the interval; ``few``: by the interval `_fmt_few` prints."""
+    half = diff.half_episode if few and 0 < diff.cases < MIN_CASES else _half(diff)
+    if diff.cases and diff.mean - half > 0:
         return "ahead"
-    if diff.cases and diff.mean + _half(diff) < 0:
+    if diff.cases and diff.mean + half < 0:
         return "behind"
     return "within the interval"
 
@@ -379,19 +382,25 @@ def _ablation_section(results: Results, folder: str) -> str:
     return "\n".join(head + rows)
 
 
+def _sumo_tables(results: Results):
+    """Per (network, mission kind) with SUMO cells: the SUMO scores per policy and the graph
+    engine's on the same cases and first episodes."""
+    for network, kind in sorted(results.sumo):
+        table = results.sumo[(network, kind)]
+        sumo_of = {policy: cells for (policy, engine), cells in table.items() if engine == SUMO}
+        if sumo_of:
+            yield network, kind, sumo_of, {
+                policy: {k: v[:len(sumo[k])]
+                         for k, v in table.get((policy, GRAPH), {}).items() if k in sumo}
+                for policy, sumo in sumo_of.items()}
+
+
 def _sumo_section(results: Results) -> str:
     """(e): SUMO cells against the graph engine's cells of the same cases, on the same seeds
     (the graph side on the SUMO cells' episodes, the first ones of its own), and MARVEL's
     paired lead over each method in either engine."""
     rows = []
-    for network, kind in sorted(results.sumo):
-        table = results.sumo[(network, kind)]
-        sumo_of = {policy: cells for (policy, engine), cells in table.items() if engine == SUMO}
-        if not sumo_of:
-            continue
-        graph_of = {policy: {k: v[:len(sumo[k])]
-                             for k, v in table.get((policy, GRAPH), {}).items() if k in sumo}
-                    for policy, sumo in sumo_of.items()}
+    for network, kind, sumo_of, graph_of in _sumo_tables(results):
         for policy, sumo in sorted(sumo_of.items()):
             graph = graph_of[policy]
             episodes = max(len(v) for v in sumo.values())
@@ -413,7 +422,29 @@ def _sumo_section(results: Results) -> str:
     return "\n".join(head + rows)
 
 
-_KIND_NAMES = {TEAM: "2-robot teams, tf 1.0", SCOUT: "scout"}
+def _sumo_headline(results: Results) -> list[str]:
+    """One line per SUMO mission kind: MARVEL against the best other method in SUMO."""
+    lines = []
+    for network, kind, sumo_of, graph_of in _sumo_tables(results):
+        others = [(estimate(list(v.values())).mean, p) for p, v in sumo_of.items()
+                  if p != MARVEL]
+        if MARVEL not in sumo_of or not others:
+            continue
+        best = max(others)[1]
+        in_sumo = paired(sumo_of[MARVEL], sumo_of[best])
+        episodes = max(len(v) for v in sumo_of[MARVEL].values())
+        if in_sumo.mean == 0 and in_sumo.half_episode == 0:
+            lines.append(f"- In SUMO, {_KIND_NAMES[kind]} of {network} ({in_sumo.cases} × "
+                         f"{episodes}): MARVEL has the same score as {best} on every episode.")
+            continue
+        lines.append(f"- In SUMO, {_KIND_NAMES[kind]} of {network} ({in_sumo.cases} × "
+                     f"{episodes}): MARVEL − {best} {_fmt_few(in_sumo, True)} "
+                     f"({_verdict(in_sumo, few=True)}; graph engine "
+                     f"{_fmt_few(paired(graph_of[MARVEL], graph_of[best]), True)}).")
+    return lines
+
+
+_KIND_NAMES = {TEAM: "2-robot teams, tf 1.0", SCOUT: "scout missions"}
 
 
 def _fmt_few(e: Estimate, signed: bool = False) -> str:
