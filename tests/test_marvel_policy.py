@@ -99,7 +99,8 @@ def test_self_loops_in_the_input_are_the_ones_gatconv_adds(b_first):
             own = GATConv(conv.in_channels, conv.out_channels, heads=conv.heads,
                           edge_dim=len(EDGE_FEATURES))  # adds and fills its loops itself
             own.load_state_dict(conv.state_dict())
-            h = torch.randn(d.x.shape[0], conv.in_channels)
+            h = torch.randn(d.x.shape[0], conv.in_channels,
+                            generator=torch.Generator().manual_seed(len(seen)))
             with torch.no_grad():
                 expected = own(h, d.edge_index[:, links], d.edge_attr[links])
                 got = conv(h, d.edge_index, d.edge_attr)
