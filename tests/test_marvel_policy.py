@@ -44,11 +44,8 @@ class _Spy:
         return edge
 
 
-def test_decision_input_and_logit_shapes(b_first):
-    model, card = _untrained(b_first)
-    policy = MarvelPolicy.from_model(model, card)
-    policy.reset(b_first, 0)
-    net = b_first.network
+def _decision_inputs(policy, scenario, seed: int) -> list:
+    """(choices, `DecisionInput`) of every decision of one episode that ``policy`` drives."""
     seen = []
 
     class Probe:
@@ -58,22 +55,30 @@ def test_decision_input_and_logit_shapes(b_first):
             policy.reset(scenario, seed)
 
         def decide(self, obs):
-            d = policy._builder.build(obs)
-            n, m = d.x.shape[0], d.edge_index.shape[1]
-            assert n <= net.num_nodes and d.x.shape[1] == 16 + len(NODE_FEATURES)
-            assert d.context.shape == (16 + len(NODE_FEATURES),)
-            assert m <= 2 * net.num_edges + n and int(d.edge_index.max()) < n
-            loops = d.edge_index[0] == d.edge_index[1]  # one per node, added for GATConv
-            assert sorted(d.edge_index[0][loops].tolist()) == list(range(n))
-            assert d.edge_attr.shape == (m, len(EDGE_FEATURES))
-            assert d.choice_attr.shape == (len(obs.choices), len(CHOICE_FEATURES))
-            logits = model(d)
-            assert logits.shape == (len(obs.choices),) and torch.isfinite(logits).all()
-            seen.append(len(obs.choices))
+            seen.append((obs.choices.copy(), policy._builder.build(obs)))
             return policy.decide(obs)
 
-    GraphEngine().run_episode(b_first, Probe(), 3)
-    assert max(seen) > 1
+    GraphEngine().run_episode(scenario, Probe(), seed)
+    return seen
+
+
+def test_decision_input_and_logit_shapes(b_first):
+    model, card = _untrained(b_first)
+    net = b_first.network
+    seen = _decision_inputs(MarvelPolicy.from_model(model, card), b_first, 3)
+    for choices, d in seen:
+        n, m = d.x.shape[0], d.edge_index.shape[1]
+        assert n <= net.num_nodes and d.x.shape[1] == 16 + len(NODE_FEATURES)
+        assert d.context.shape == (16 + len(NODE_FEATURES),)
+        assert m <= 2 * net.num_edges + n and int(d.edge_index.max()) < n
+        loops = d.edge_index[0] == d.edge_index[1]  # one per node, added for GATConv
+        assert sorted(d.edge_index[0][loops].tolist()) == list(range(n))
+        assert d.edge_attr.shape == (m, len(EDGE_FEATURES))
+        assert d.choice_attr.shape == (len(choices), len(CHOICE_FEATURES))
+        with torch.no_grad():
+            logits = model(d)
+        assert logits.shape == (len(choices),) and torch.isfinite(logits).all()
+    assert max(len(choices) for choices, _ in seen) > 1
 
 
 def test_self_loops_in_the_input_are_the_ones_gatconv_adds(b_first):
@@ -82,33 +87,20 @@ def test_self_loops_in_the_input_are_the_ones_gatconv_adds(b_first):
     from torch_geometric.nn import GATConv
 
     model, card = _untrained(b_first)
-    policy = MarvelPolicy.from_model(model, card)
-    policy.reset(b_first, 0)
-    seen = []
-
-    class Probe:
-        name = "probe"
-
-        def reset(self, scenario, seed):
-            policy.reset(scenario, seed)
-
-        def decide(self, obs):
-            d = policy._builder.build(obs)
-            links = d.edge_index[0] != d.edge_index[1]
-            conv = model.convs[0]
-            own = GATConv(conv.in_channels, conv.out_channels, heads=conv.heads,
-                          edge_dim=len(EDGE_FEATURES))  # adds and fills its loops itself
-            own.load_state_dict(conv.state_dict())
-            h = torch.randn(d.x.shape[0], conv.in_channels,
-                            generator=torch.Generator().manual_seed(len(seen)))
-            with torch.no_grad():
-                expected = own(h, d.edge_index[:, links], d.edge_attr[links])
-                got = conv(h, d.edge_index, d.edge_attr)
-            seen.append(bool(torch.allclose(got, expected, atol=1e-5)))
-            return policy.decide(obs)
-
-    GraphEngine().run_episode(b_first, Probe(), 3)
-    assert seen and all(seen)
+    seen = _decision_inputs(MarvelPolicy.from_model(model, card), b_first, 3)
+    conv = model.convs[0]
+    own = GATConv(conv.in_channels, conv.out_channels, heads=conv.heads,
+                  edge_dim=len(EDGE_FEATURES))  # adds and fills its loops itself
+    own.load_state_dict(conv.state_dict())
+    generator = torch.Generator().manual_seed(0)
+    assert seen
+    for _, d in seen:
+        links = d.edge_index[0] != d.edge_index[1]
+        h = torch.randn(d.x.shape[0], conv.in_channels, generator=generator)
+        with torch.no_grad():
+            expected = own(h, d.edge_index[:, links], d.edge_attr[links])
+            got = conv(h, d.edge_index, d.edge_attr)
+        assert torch.allclose(got, expected, atol=1e-5)
 
 
 def test_never_picks_a_closed_or_absent_edge(b_first):
