@@ -99,6 +99,14 @@ def test_option_out_of_range(out, capsys, argv, name):
     nothing_in(out)
 
 
+@pytest.mark.parametrize("plan", [["--plan"], []])
+def test_suite_with_a_network_that_is_not_there(out, capsys, plan):
+    # --plan used to project 929 cells for it; a run would have recorded itself first
+    refused(capsys, ["bench", "suite", "-o", "runs", "--networks", "SiouxFalls", "Nowhere",
+                     "--no-progress", *plan], "Nowhere", "no such network")
+    nothing_in(out)
+
+
 def test_scenario_file_seed_out_of_range(out, inputs, capsys):
     text = Path(B_FIRST).read_text().replace("seed = 0", "seed = -1")
     assert "seed = -1" in text
