@@ -203,6 +203,23 @@ def test_report_takes_every_run_and_the_latest_cell_of_each(tmp_path):
     assert episodes == [10] * (len(old) - 3) + [12] * 3
 
 
+def test_report_header_counts_cells_per_commit_and_flags_copied_ones(tmp_path):
+    import shutil
+    cells = _illustrative_cells(10)
+    ran, copied = CellStore(tmp_path / "ran"), CellStore(tmp_path / "copied")
+    ran.add_run({}, [c.key for c in cells])
+    run_cells(cells, ran, progress=False)
+    commit = ran.runs()[0]["commit"]
+    for path in (tmp_path / "ran" / "cells").iterdir():  # into a folder with no run recorded
+        (tmp_path / "copied" / "cells").mkdir(parents=True, exist_ok=True)
+        shutil.copy(path, tmp_path / "copied" / "cells" / path.name)
+    ran_text = write_report(ran, tmp_path / "ran").read_text()
+    copied_text = write_report(copied, tmp_path / "copied").read_text()
+    assert f"`{commit}` ({len(cells)} cells)" in ran_text and "copied in" not in ran_text
+    assert f"`{commit}` ({len(cells)} cells, by a run not recorded in this folder: copied in)" \
+        in copied_text
+
+
 def test_screened_policies_run_a_prefix_of_the_episodes():
     config = SuiteConfig(networks=(), policies=("let", "rollout"), illustrative_episodes=40,
                          episodes=50, screen_episodes=25, ablations="/nonexistent")

@@ -14,7 +14,7 @@ import math
 import os
 import platform
 import time
-from collections import defaultdict
+from collections import Counter, defaultdict
 from pathlib import Path
 from string import Template
 
@@ -505,11 +505,15 @@ def _training_times(results: Results) -> str:
 
 def _header(store: CellStore, cells: list[CellScores]) -> dict:
     runs = store.runs()
-    commits = sorted({c.record.get("commit", "unknown") for c in cells})
+    count = Counter(c.record.get("commit", "unknown") for c in cells)
+    recorded = {r["commit"] for r in runs}
+    commits = ", ".join(
+        f"`{c}` ({n} cells{'' if c in recorded else ', by a run not recorded in this folder: copied in'})"
+        for c, n in sorted(count.items()))
     commands = "\n".join(f"    {r['command']}    # {r['started']}, commit {r['commit']}"
                          for r in runs) or "    (no run recorded)"
     wall = sum(c.record.get("wall_s", 0.0) for c in cells)
-    return {"commands": commands, "commits": ", ".join(f"`{c}`" for c in commits) or "–",
+    return {"commands": commands, "commits": commits or "–",
             "written": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),
             "machine": f"{platform.machine()}, {os.cpu_count()} CPUs, Python "
                        f"{platform.python_version()}",
