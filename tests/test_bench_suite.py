@@ -167,6 +167,9 @@ def test_quick_suite_runs_and_resumes(tmp_path, networks_dir, capsys):
     assert (out / "figures" / "on_time_vs_budget.png").is_file()
     assert main(["bench", "suite", "--quick", "--no-progress", "-o", str(out)]) == 0
     assert "0 cells computed" in capsys.readouterr().out
+    runs = CellStore(out).runs()
+    assert runs[0]["computed"] > 0 and runs[1]["computed"] == 0  # each run's end is recorded
+    assert runs[0]["wall_s"] > runs[1]["wall_s"] >= 0
     assert main(["bench", "report", str(out), "--report", str(tmp_path / "docs")]) == 0
     assert (tmp_path / "docs" / "results.md").read_text().count("### SiouxFalls") == 1
 
@@ -209,6 +212,7 @@ def test_report_header_counts_cells_per_commit_and_flags_copied_ones(tmp_path):
     ran, copied = CellStore(tmp_path / "ran"), CellStore(tmp_path / "copied")
     ran.add_run({}, [c.key for c in cells])
     run_cells(cells, ran, progress=False)
+    ran.finish_run(len(cells), 4000.0)
     commit = ran.runs()[0]["commit"]
     for path in (tmp_path / "ran" / "cells").iterdir():  # into a folder with no run recorded
         (tmp_path / "copied" / "cells").mkdir(parents=True, exist_ok=True)
@@ -216,6 +220,7 @@ def test_report_header_counts_cells_per_commit_and_flags_copied_ones(tmp_path):
     ran_text = write_report(ran, tmp_path / "ran").read_text()
     copied_text = write_report(copied, tmp_path / "copied").read_text()
     assert f"`{commit}` ({len(cells)} cells)" in ran_text and "copied in" not in ran_text
+    assert f", {len(cells)} cells computed in 1 h 7 min wall" in ran_text
     assert f"`{commit}` ({len(cells)} cells, by a run not recorded in this folder: copied in)" \
         in copied_text
 

@@ -503,6 +503,15 @@ def _training_times(results: Results) -> str:
             if found else "No model card with a training time was found.")
 
 
+def _finished(run: dict) -> str:
+    """", 7474 cells computed in 1 h 14 min wall" for a run that recorded its end."""
+    if "wall_s" not in run:
+        return ""
+    minutes = round(run["wall_s"] / 60)
+    wall = f"{minutes // 60} h {minutes % 60} min" if minutes >= 60 else f"{minutes} min"
+    return f", {run['computed']} cells computed in {wall} wall"
+
+
 def _header(store: CellStore, cells: list[CellScores]) -> dict:
     runs = store.runs()
     count = Counter(c.record.get("commit", "unknown") for c in cells)
@@ -511,7 +520,7 @@ def _header(store: CellStore, cells: list[CellScores]) -> dict:
         f"`{c}` ({n} cells{'' if c in recorded else ', by a run not recorded in this folder: copied in'})"
         for c, n in sorted(count.items()))
     commands = "\n".join(f"    {r['command']}    # {r['started']}, commit {r['commit']}"
-                         for r in runs) or "    (no run recorded)"
+                         f"{_finished(r)}" for r in runs) or "    (no run recorded)"
     wall = sum(c.record.get("wall_s", 0.0) for c in cells)
     return {"commands": commands, "commits": commits or "–",
             "written": time.strftime("%Y-%m-%d %H:%M UTC", time.gmtime()),

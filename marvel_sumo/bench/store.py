@@ -78,6 +78,17 @@ class CellStore:
         run = {"command": command_line(), "commit": self.commit, "started": _now(),
                "config": config, "cells": sorted(keys)}
         write_text(self.manifest_path, json.dumps({"runs": [*self.runs(), run]}, indent=1))
+        self._started = run["started"]
+
+    def finish_run(self, computed: int, wall_s: float) -> None:
+        """Record on this process's run (the last `add_run`) how many cells it computed and
+        its wall time, once every cell is done (a run cut short keeps only its start)."""
+        runs = self.runs()
+        for run in reversed(runs):
+            if run["started"] == getattr(self, "_started", None):
+                run.update(computed=int(computed), wall_s=round(float(wall_s), 1))
+                break
+        write_text(self.manifest_path, json.dumps({"runs": runs}, indent=1))
 
 
 def command_line() -> str:

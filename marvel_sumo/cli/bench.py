@@ -9,6 +9,7 @@
 from __future__ import annotations
 
 import os
+import time
 from pathlib import Path
 
 from marvel_sumo import validate
@@ -126,8 +127,10 @@ def run_suite(args) -> int:
     if args.plan:
         return _plan(cells, store, args)
     store.add_run(config.as_dict(), [c.key for c in cells])
+    started = time.perf_counter()
     prepare_sumo(cells)  # `kill` is Ctrl-C (`children.handle_sigterm`): finished cells stay
     outcome = run_cells(cells, store, args.workers, progress=args.progress)
+    store.finish_run(outcome.computed, time.perf_counter() - started)
     print(f"{outcome.computed} cells computed, {outcome.skipped} already on disk, in "
           f"{args.output}")
     path = write_report(store, args.report or args.output)
