@@ -516,9 +516,9 @@ def _header(store: CellStore, cells: list[CellScores]) -> dict:
     runs = store.runs()
     count = Counter(c.record.get("commit", "unknown") for c in cells)
     recorded = {r["commit"] for r in runs}
-    commits = ", ".join(
-        f"`{c}` ({n} cells{'' if c in recorded else ', by a run not recorded in this folder: copied in'})"
-        for c, n in sorted(count.items()))
+    copied = ", by a run not recorded in this folder: copied in"
+    commits = ", ".join(f"`{c}` ({n} cells{'' if c in recorded else copied})"
+                        for c, n in sorted(count.items()))
     commands = "\n".join(f"    {r['command']}    # {r['started']}, commit {r['commit']}"
                          f"{_finished(r)}" for r in runs) or "    (no run recorded)"
     wall = sum(c.record.get("wall_s", 0.0) for c in cells)

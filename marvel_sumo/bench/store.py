@@ -29,6 +29,7 @@ class CellStore:
         self.folder = Path(folder)
         self.cells = self.folder / "cells"
         self.cells.mkdir(parents=True, exist_ok=True)
+        self._started: str | None = None  # the start of the run this process recorded
 
     @cached_property
     def commit(self) -> str:
@@ -85,7 +86,7 @@ class CellStore:
         its wall time, once every cell is done (a run cut short keeps only its start)."""
         runs = self.runs()
         for run in reversed(runs):
-            if run["started"] == getattr(self, "_started", None):
+            if run["started"] == self._started:
                 run.update(computed=int(computed), wall_s=round(float(wall_s), 1))
                 break
         write_text(self.manifest_path, json.dumps({"runs": runs}, indent=1))
