@@ -102,8 +102,8 @@ def test_option_out_of_range(out, capsys, argv, name):
 @pytest.mark.parametrize("plan", [["--plan"], []])
 def test_suite_with_a_network_that_is_not_there(out, capsys, plan):
     # --plan used to project 929 cells for it; a run would have recorded itself first
-    refused(capsys, ["bench", "suite", "-o", "runs", "--networks", "SiouxFalls", "Nowhere",
-                     "--no-progress", *plan], "Nowhere", "no such network")
+    refused(capsys, ["bench", "suite", "-o", "runs", "--networks", "Nowhere", "--no-progress",
+                     *plan], "Nowhere", "no such network")
     nothing_in(out)
 
 
