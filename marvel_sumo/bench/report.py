@@ -433,14 +433,13 @@ def _sumo_headline(results: Results) -> list[str]:
         best = max(others)[1]
         in_sumo = paired(sumo_of[MARVEL], sumo_of[best])
         episodes = max(len(v) for v in sumo_of[MARVEL].values())
+        head = f"- In SUMO, {_KIND_NAMES[kind]} of {network} ({in_sumo.cases} × {episodes}): "
         if in_sumo.mean == 0 and in_sumo.half_episode == 0:
-            lines.append(f"- In SUMO, {_KIND_NAMES[kind]} of {network} ({in_sumo.cases} × "
-                         f"{episodes}): MARVEL has the same score as {best} on every episode.")
-            continue
-        lines.append(f"- In SUMO, {_KIND_NAMES[kind]} of {network} ({in_sumo.cases} × "
-                     f"{episodes}): MARVEL − {best} {_fmt_few(in_sumo, True)} "
-                     f"({_verdict(in_sumo, few=True)}; graph engine "
-                     f"{_fmt_few(paired(graph_of[MARVEL], graph_of[best]), True)}).")
+            lines.append(head + f"MARVEL has the same score as {best} on every episode.")
+        else:
+            lines.append(head + f"MARVEL − {best} {_fmt_few(in_sumo, True)} "
+                         f"({_verdict(in_sumo, few=True)}; graph engine "
+                         f"{_fmt_few(paired(graph_of[MARVEL], graph_of[best]), True)}).")
     return lines
 
 

@@ -103,10 +103,6 @@ def run_suite(args) -> int:
     if unknown:
         raise MarvelError(f"unknown policies {', '.join(unknown)}; available: "
                           f"{', '.join(sorted(available()))}")
-    if not args.quick:  # one clear error for a network that is not there, --plan included
-        from marvel_sumo.network import resolve_network
-        for network in args.networks:
-            resolve_network(network)
     if args.sumo_bundle is not None:
         from marvel_sumo.sumo.bundle import Bundle
         Bundle.load(args.sumo_bundle)  # one clear error for a folder that is not a bundle
@@ -122,6 +118,9 @@ def run_suite(args) -> int:
                              illustrative_episodes=args.illustrative_episodes,
                              sumo_cases=args.sumo_cases, sumo_scouts=args.sumo_scouts,
                              **chosen)
+    from marvel_sumo.network import resolve_network
+    for network in config.networks:  # one clear error for one that is not there, before --plan
+        resolve_network(network)
     cells = suite_cells(config)
     store = CellStore(args.output)
     if args.plan:
