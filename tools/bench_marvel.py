@@ -23,6 +23,7 @@ Needs MARVEL_NETWORKS for the TNTP networks.
 from __future__ import annotations
 
 import argparse
+import hashlib
 import os
 import time
 from pathlib import Path
@@ -126,11 +127,16 @@ def _outcomes(jobs: list[tuple[Scenario, list[int]]], spec: PolicySpec, passes: 
     return np.array(scores), (np.array(passed) if passes is not None else None)
 
 
-def _line(name: str, scores: np.ndarray, marvel: np.ndarray | None, wall: float) -> str:
+def _line(name: str, scores: np.ndarray, marvel: np.ndarray | None, wall: float,
+          subset: np.ndarray | None = None) -> str:
+    """One policy's team SOTA and, paired, MARVEL's difference (on ``subset`` of MARVEL's
+    episodes when the policy ran only those)."""
     low, high = mean_interval(scores.mean(), scores.var(ddof=1), len(scores))
     text = f"  {name:<12} {scores.mean():.4f} [{low:.4f}, {high:.4f}]"
+    if subset is not None:
+        text += f" (n={len(scores)})"
     if marvel is not None and name != "marvel":
-        diff = marvel - scores
+        diff = (marvel if subset is None else marvel[subset]) - scores
         half = 1.96 * diff.std(ddof=1) / np.sqrt(len(diff)) if len(diff) > 1 else 0.0
         text += f"   marvel - {name}: {diff.mean():+.4f} ± {half:.4f}"
     return text + f"   ({wall:.0f} s)"
@@ -139,13 +145,16 @@ def _line(name: str, scores: np.ndarray, marvel: np.ndarray | None, wall: float)
 def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
              marvel: PolicySpec | None = None, cache: Path | None = None,
              passes: Passes = None, detours: tuple[str, ...] = (),
-             split: tuple[str, np.ndarray] | None = None) -> tuple[dict, dict]:
+             split: tuple[str, np.ndarray] | None = None, marvel_key: str = "marvel",
+             costly: tuple[str, ...] = (), costly_episodes: int = 0) -> tuple[dict, dict]:
     """Per policy: the concatenated per-episode team scores over all jobs (same seeds), and
     (with ``passes``) whether each episode's robot passed its node, else None.
 
-    With ``cache``, the scores of the non-learned policies are kept in ``cache`` (a .npy per
-    policy and job list, and one of the passes with ``passes``), so re-running after
-    retraining only evaluates MARVEL again. With ``passes``, prints the detour share of
+    With ``cache``, the scores are kept in ``cache`` (a .npy per policy and job list, and one
+    of the passes with ``passes``; MARVEL's under ``marvel_key``, which names its checkpoint's
+    digest), so re-running after retraining only evaluates MARVEL again. The ``costly``
+    policies run only the first ``costly_episodes`` episodes of each job (when that is fewer);
+    MARVEL's difference from them is paired on those episodes. With ``passes``, prints the detour share of
     MARVEL and of the policies in ``detours``, from the same episodes as their scores; with
     ``split`` (a label and a boolean per episode), also among the episodes where it holds and
     where it does not.
@@ -157,18 +166,28 @@ def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
     if marvel is not None:
         specs = {"marvel": marvel, **specs}
         names = list(specs)
-    tag = f"{jobs[0][0].name}_{len(jobs)}x{len(jobs[0][1])}_{jobs[0][1][0]}"
+    per_job = len(jobs[0][1])
+    short = min(per_job, costly_episodes) if costly_episodes > 0 else per_job
+    subsets: dict[str, np.ndarray | None] = {}
     for name in names:
         started = time.perf_counter()
         wanted = passes if name == "marvel" or name in detours else None
-        stored = cache / f"{name}_{tag}.npy" if cache is not None and name != "marvel" else None
+        run = jobs
+        subsets[name] = None
+        if name in costly and short < per_job:
+            run = [(scenario, seeds[:short]) for scenario, seeds in jobs]
+            subsets[name] = (np.arange(len(jobs))[:, None] * per_job +
+                             np.arange(short)[None, :]).ravel()
+        tag = f"{run[0][0].name}_{len(run)}x{len(run[0][1])}_{run[0][1][0]}"
+        key = marvel_key if name == "marvel" else name
+        stored = cache / f"{key}_{tag}.npy" if cache is not None else None
         stored_passes = stored.with_name(f"{stored.stem}_passes.npy") if stored else None
         if stored is not None and stored.is_file() and (wanted is None or
                                                         stored_passes.is_file()):
             scores[name] = np.load(stored)
             passed[name] = np.load(stored_passes) if wanted is not None else None
         else:
-            scores[name], passed[name] = _outcomes(jobs, specs[name], wanted)
+            scores[name], passed[name] = _outcomes(run, specs[name], wanted)
             if stored is not None:
                 stored.parent.mkdir(parents=True, exist_ok=True)
                 np.save(stored, scores[name])
@@ -177,7 +196,7 @@ def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
         walls[name] = time.perf_counter() - started
     marvel = scores.get("marvel")
     for name in names:
-        print(_line(name, scores[name], marvel, walls[name]))
+        print(_line(name, scores[name], marvel, walls[name], subsets[name]))
     for name in names:
         shares = passed.get(name)
         if shares is None:
@@ -239,7 +258,13 @@ def _heldout_jobs(args, kind: str, tf: float | None
 def heldout(args) -> None:
     torch.set_num_threads(1)
     names = [*args.policies, *args.extra, CLAIRVOYANT]
-    marvel = PolicySpec("marvel", {"checkpoint": args.checkpoint} if args.checkpoint else {})
+    checkpoint = Path(args.checkpoint or f"policy/{args.network}.pt")
+    marvel, marvel_key = None, "marvel"
+    if args.marvel:
+        if not checkpoint.is_file():
+            raise SystemExit(f"{checkpoint}: no such checkpoint file")
+        marvel = PolicySpec("marvel", {"checkpoint": str(checkpoint)})
+        marvel_key = f"marvel-{hashlib.sha256(checkpoint.read_bytes()).hexdigest()[:12]}"
     for tf in (args.tf if args.kind == "random" else [None]):
         jobs, scout_nodes = _heldout_jobs(args, args.kind, tf)
         what = f"tf {tf:g}" if tf else f"{args.kind} missions"
@@ -247,8 +272,10 @@ def heldout(args) -> None:
               f"episodes (same seeds for every policy)")
         # the detour share: robot 1 passing the tail of the edge it could reveal
         passes = [(1, node) for node in scout_nodes] if args.kind != "random" else None
-        _compare(jobs, names, marvel if args.marvel else None,
-                 Path(args.cache) if args.cache else None, passes, tuple(args.policies))
+        _compare(jobs, names, marvel,
+                 Path(args.cache) if args.cache else None, passes, tuple(args.policies),
+                 marvel_key=marvel_key, costly=tuple(args.costly),
+                 costly_episodes=args.costly_episodes)
 
 
 def ablations(args) -> None:
@@ -308,6 +335,11 @@ def main() -> None:
     p.add_argument("--cache", default="", help="folder keeping the baselines' scores")
     p.add_argument("--no-marvel", dest="marvel", action="store_false",
                    help="only the baselines (e.g. to fill --cache while MARVEL trains)")
+    p.add_argument("--costly", nargs="*", default=["rollout", "dot-rollout"],
+                   help="policies that run only --costly-episodes per mission")
+    p.add_argument("--costly-episodes", type=int, default=0,
+                   help="episodes per mission of the --costly policies, paired with the "
+                        "first ones of MARVEL's (0: all)")
     p.set_defaults(func=heldout)
     p = sub.add_parser("ablations")
     p.add_argument("--train-episodes", type=int, default=1500)
