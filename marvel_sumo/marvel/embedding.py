@@ -36,6 +36,7 @@ from __future__ import annotations
 import logging
 import zlib
 from dataclasses import dataclass, field
+from functools import lru_cache
 
 import numpy as np
 from gensim.models import Word2Vec
@@ -110,15 +111,22 @@ def neighbour_pairs(scenario: Scenario, blocked: np.ndarray | None) -> list[list
 def dijkstra_chains(scenario: Scenario, destination: int, blocked: np.ndarray | None,
                     starts: np.ndarray | None = None) -> list[list[str]]:
     """The least-μ path from every node (or every node of ``starts``) that reaches
-    ``destination`` (zones: their first step)."""
+    ``destination`` (zones: their first step). The walk runs on Python lists (the
+    predecessor array and the node tokens), not numpy scalars: an update's corpus on Winnipeg
+    takes about a millisecond instead of ten."""
     net = scenario.network
     mu, pred = scenario.reverse_graph.cost_to_go(scenario.mu, destination, blocked)
+    successor = pred.tolist()
+    reaches = np.isfinite(mu).tolist()
+    is_zone = net.is_zone.tolist()
+    tokens = _tokens(net.num_nodes)
+    end = tokens[destination]
     chains = []
     for node in (range(net.num_nodes) if starts is None else starts.tolist()):
         start = node
         if node == destination:
             continue
-        if net.is_zone[node]:  # a zone starts a path but no path passes through it
+        if is_zone[node]:  # a zone starts a path but no path passes through it
             edges = net.out_of(node)
             if blocked is not None:
                 edges = edges[~blocked[edges]]
@@ -128,17 +136,23 @@ def dijkstra_chains(scenario: Scenario, destination: int, blocked: np.ndarray | 
             if not np.isfinite(total.min()):
                 continue
             start = int(net.head[edges[int(np.argmin(total))]])
-            chain = [str(node)]
-        elif not np.isfinite(mu[node]):
+            chain = [tokens[node]]
+        elif not reaches[node]:
             continue
         else:
             chain = []
         while start != destination and start >= 0 and len(chain) <= net.num_nodes:
-            chain.append(str(start))
-            start = int(pred[start])
-        chain.append(str(destination))
+            chain.append(tokens[start])
+            start = successor[start]
+        chain.append(end)
         chains.append(chain)
     return chains
+
+
+@lru_cache(maxsize=8)
+def _tokens(num_nodes: int) -> tuple[str, ...]:
+    """The node tokens "0", "1", ... of a network of ``num_nodes`` nodes."""
+    return tuple(str(v) for v in range(num_nodes))
 
 
 def procrustes(vectors: np.ndarray, reference: np.ndarray) -> np.ndarray:
