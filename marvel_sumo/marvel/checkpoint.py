@@ -28,6 +28,8 @@ _ZIP_MAGIC = b"PK\x03\x04"
 _MODEL_FIELDS = {"node_dim": (int, 1), "hidden": (int, 1), "heads": (int, 1), "layers": (int, 1),
                  "attention": (bool, None), "embedding": (str, None), "dim": (int, 1),
                  "embedding_seed": (int, 0)}
+#: Fields later cards add (older cards: the default, which is what they were trained with).
+_OPTIONAL_MODEL_FIELDS = {"embedding_starts": (int, 1, 150), "dot_bins": (int, 1, 500)}
 
 
 def card_path(path: str | Path) -> Path:
@@ -85,7 +87,9 @@ def _check_card(path: Path, card: Any) -> None:
     model = card.get("model") if isinstance(card, dict) else None
     if not isinstance(model, dict):
         raise MarvelError(f"{path}: card key 'model' is missing or not a table")
-    for key, (kind, low) in _MODEL_FIELDS.items():
+    optional = {k: (kind, low) for k, (kind, low, default) in _OPTIONAL_MODEL_FIELDS.items()
+                if k in model}
+    for key, (kind, low) in {**_MODEL_FIELDS, **optional}.items():
         value = model.get(key)
         if not isinstance(value, kind) or (kind is int and isinstance(value, bool)) or \
                 (low is not None and value < low):
@@ -102,6 +106,12 @@ def build_model(card: dict[str, Any]) -> MarvelNet:
     return MarvelNet(node_dim=m["node_dim"], hidden=m["hidden"], heads=m["heads"],
                      layers=m["layers"], attention=m["attention"],
                      choice_dim=len(choice_features(card)))
+
+
+def model_setting(card: dict[str, Any], key: str) -> Any:
+    """A card's optional ``model`` setting (`_OPTIONAL_MODEL_FIELDS`), its default when the
+    card predates it."""
+    return card["model"].get(key, _OPTIONAL_MODEL_FIELDS[key][2])
 
 
 def choice_features(card: dict[str, Any]) -> tuple[str, ...]:

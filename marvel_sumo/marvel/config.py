@@ -45,6 +45,10 @@ class TrainConfig:
     holdout: float = ranged(0.2, 0, 1, high_open=True)  # fraction of OD pairs kept out of training
     embedding: str = "incremental"    # "incremental"|"adaptive" (the method) or "node2vec"
     dim: int = ranged(128, 1)         # embedding dimension
+    # incremental embedding: Dijkstra-chain start nodes per destination in an update's corpus
+    embedding_starts: int = ranged(150, 1)
+    # the DOT features' time grid: at most this many bins (DOT's own default is 500)
+    dot_bins: int = ranged(500, 1)
     hidden: int = ranged(128, 1)      # model dimension
     heads: int = ranged(8, 1)         # attention heads
     layers: int = ranged(2, 1)        # message-passing layers

@@ -365,12 +365,13 @@ def _blocked(scenario: Scenario, closed: tuple[int, ...]) -> np.ndarray | None:
     return blocked
 
 
-def make_embedding(kind: str, dim: int = 128, seed: int = 0):
+def make_embedding(kind: str, dim: int = 128, seed: int = 0, starts: int = 150):
     """``"incremental"`` or ``"adaptive"`` (the method; warm-started or refitted updates) or
-    ``"node2vec"`` (the ablation)."""
+    ``"node2vec"`` (the ablation); ``starts``: the incremental updates' chain starts per
+    destination."""
     skipgram = SkipGram(dim=dim, seed=seed)
     if kind == "incremental":
-        return IncrementalEmbedding(skipgram=skipgram)
+        return IncrementalEmbedding(skipgram=skipgram, starts=starts)
     if kind == "adaptive":
         return AdaptiveEmbedding(skipgram=skipgram)
     if kind == "node2vec":

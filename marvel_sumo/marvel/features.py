@@ -97,7 +97,8 @@ class FeatureBuilder:
 
     def __init__(self, scenario: Scenario, embedding, hops: int,
                  tables: ToGoCache | None = None,
-                 choice_features: tuple[str, ...] = CHOICE_FEATURES) -> None:
+                 choice_features: tuple[str, ...] = CHOICE_FEATURES, dot_bins: int = 500
+                 ) -> None:
         net = scenario.network
         unknown = sorted(set(choice_features) - set(CHOICE_FEATURES))
         if unknown:
@@ -116,8 +117,9 @@ class FeatureBuilder:
                                         shape=(net.num_nodes, net.num_nodes))
         self._entropy = binary_entropy(scenario.p)
         self._forward = np.concatenate([np.ones(net.num_edges), np.zeros(net.num_edges)])
-        self._dot = DOT() if "dot_value" in choice_features or "dot_choice" in choice_features \
-            else None
+        # the DOT features' planner; a coarser grid (``dot_bins``, the card's) solves faster
+        self._dot = DOT(max_bins=dot_bins) if "dot_value" in choice_features or \
+            "dot_choice" in choice_features else None
         self._dot_serves: Scenario | None = None
 
     def reset(self, scenario: Scenario, seed: int) -> None:

@@ -18,7 +18,7 @@ import torch
 
 from marvel_sumo.engine.observation import Observation
 from marvel_sumo.errors import MarvelError
-from marvel_sumo.marvel.checkpoint import choice_features, load_model
+from marvel_sumo.marvel.checkpoint import choice_features, load_model, model_setting
 from marvel_sumo.marvel.embedding import make_embedding
 from marvel_sumo.marvel.features import FeatureBuilder
 from marvel_sumo.marvel.model import MarvelNet
@@ -98,7 +98,8 @@ class MarvelPolicy:
     def _adopt(self, model: MarvelNet, card: dict, source: str) -> None:
         self.model, self.card, self._loaded = model, card, source
         m = card["model"]
-        self._embedding = make_embedding(m["embedding"], m["dim"], m["embedding_seed"])
+        self._embedding = make_embedding(m["embedding"], m["dim"], m["embedding_seed"],
+                                         model_setting(card, "embedding_starts"))
         self._builder = None
 
     def reset(self, scenario: Scenario, seed: int) -> None:
@@ -119,7 +120,8 @@ class MarvelPolicy:
         if self._builder is None or not self._builder.serves(scenario):
             self._builder = FeatureBuilder(scenario, self._embedding,
                                            hops=self.card["model"]["layers"] + 1,
-                                           choice_features=choice_features(self.card))
+                                           choice_features=choice_features(self.card),
+                                           dot_bins=model_setting(self.card, "dot_bins"))
         self._builder.reset(scenario, seed)
         if self.sample:
             self._generator = torch.Generator().manual_seed(int(seed) & ((1 << 63) - 1))

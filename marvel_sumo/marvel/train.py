@@ -200,7 +200,8 @@ def model_card(config: TrainConfig, scenarios: Sequence[Scenario], node_dim: int
         "model": {"node_dim": node_dim, "hidden": config.hidden, "heads": config.heads,
                   "layers": config.layers, "attention": config.attention,
                   "embedding": config.embedding, "dim": config.dim,
-                  "embedding_seed": config.seed, "node_features": list(NODE_FEATURES),
+                  "embedding_seed": config.seed, "embedding_starts": config.embedding_starts,
+                  "dot_bins": config.dot_bins, "node_features": list(NODE_FEATURES),
                   "edge_features": list(EDGE_FEATURES),
                   "choice_features": list(CHOICE_FEATURES)},
         "seeds": {"training": config.seed, "evaluation": config.seed + 1},
@@ -302,8 +303,10 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
     started_episode, wall_before, cpu_before, history = 0, 0.0, 0.0, {}
     resume_command, resumed = command, []
     torch.manual_seed(config.seed)
-    embedding = make_embedding(config.embedding, config.dim, config.seed)
-    builder = FeatureBuilder(scenarios[0], embedding, hops=config.layers + 1)
+    embedding = make_embedding(config.embedding, config.dim, config.seed,
+                               config.embedding_starts)
+    builder = FeatureBuilder(scenarios[0], embedding, hops=config.layers + 1,
+                             dot_bins=config.dot_bins)
     model = build_model({"model": {"node_dim": builder.node_dim, "hidden": config.hidden,
                                    "heads": config.heads, "layers": config.layers,
                                    "attention": config.attention,
@@ -349,7 +352,8 @@ def train(scenarios: Sequence[Scenario], config: TrainConfig, output: str | Path
     for episode in bar:
         scenario = episode_team(config, scenarios, episode)
         if not builder.serves(scenario):
-            builder = FeatureBuilder(scenario, embedding, config.layers + 1, builder.tables)
+            builder = FeatureBuilder(scenario, embedding, config.layers + 1, builder.tables,
+                                     dot_bins=config.dot_bins)
             learner.builder = builder
         learner.mix = config.mix_at(episode)
         learner.label = config.ce_weight > 0 or learner.mix > 0
