@@ -272,7 +272,8 @@ def test_nan_weights_are_refused(out, inputs, capsys):
     nothing_in(out)
 
 
-@pytest.mark.parametrize("field, value", [("node_dim", None), ("heads", 0)])
+@pytest.mark.parametrize("field, value", [("node_dim", None), ("heads", 0), ("dot_bins", 0),
+                                          ("embedding_starts", "many")])
 def test_hand_edited_card_fields(out, inputs, capsys, field, value):
     def edit(payload):
         card = json.loads(payload["card"])

@@ -200,6 +200,24 @@ def test_checkpoint_round_trip(tmp_path, b_first):
             engine.run_episode(b_first, b, seed).robots[1].path
 
 
+def test_card_settings_reach_the_features_and_embedding(b_first):
+    """A card's ``dot_bins`` and ``embedding_starts`` are what the policy runs with; a card
+    without them runs with 500 and 150, what it was trained with."""
+    model, card = _untrained(b_first)
+    policy = MarvelPolicy.from_model(model.eval(), card)
+    policy.reset(b_first, 0)
+    assert policy._builder._dot.max_bins == 500 and policy._embedding.starts == 150
+    card["model"].update(dot_bins=37, embedding_starts=3)
+    policy = MarvelPolicy.from_model(model.eval(), card)
+    policy.reset(b_first, 0)
+    assert policy._builder._dot.max_bins == 37 and policy._embedding.starts == 3
+    assert policy._builder._dot.grid.bins(b_first.robots[0].budget) <= 37
+    del card["model"]["dot_bins"], card["model"]["embedding_starts"]
+    policy = MarvelPolicy.from_model(model.eval(), card)
+    policy.reset(b_first, 0)
+    assert policy._builder._dot.max_bins == 500 and policy._embedding.starts == 150
+
+
 class _Payload:
     def __reduce__(self):
         return (print, ("this must never run",))
