@@ -5,7 +5,7 @@
                                               [--plot FILE.png]
     python tools/bench_marvel.py heldout [--network SiouxFalls] [--kind random|scout|mirror]
                                          [--teams 20] [--episodes 100] [--checkpoint FILE]
-    python tools/bench_marvel.py ablations [--train-episodes 1500] [--out DIR]   # Table I
+    python tools/bench_marvel.py ablations [--train-episodes 3000] [--out DIR]   # Table I
 
 ``heldout`` measures generalisation: missions (random teams per budget factor, or scout / mirror
 missions, `marvel_sumo.scenario.missions`) whose every OD pair is in the held-out split and whose
@@ -342,7 +342,7 @@ def main() -> None:
                         "first ones of MARVEL's (0: all)")
     p.set_defaults(func=heldout)
     p = sub.add_parser("ablations")
-    p.add_argument("--train-episodes", type=int, default=1500)
+    p.add_argument("--train-episodes", type=int, default=3000)
     p.add_argument("--out", default="ablations")
     p.add_argument("--teams", type=int, default=20)
     p.add_argument("--episodes", type=int, default=50)
