@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -307,3 +309,16 @@ def test_sumo_section_gives_marvel_s_lead_in_both_engines(tmp_path, monkeypatch)
         lead = float(rows["let"][column].split()[0])
         assert lead == pytest.approx(scores[("marvel", engine)] - scores[("let", engine)],
                                      abs=1e-3)
+
+
+def test_ablations_run_on_the_tf_1_teams_and_the_scout_missions(tmp_path, networks_dir):
+    """Each ablation checkpoint gets the first `ablation_cases` tf = 1.0 team cases (Table I)
+    and the network's scout missions (where a departure from DOT pays), under its own label."""
+    shipped = Path(__file__).resolve().parents[1] / "policy" / "SiouxFalls.pt"
+    (tmp_path / "SiouxFalls_no_ce.pt").write_bytes(shipped.read_bytes())
+    config = SuiteConfig(networks=("SiouxFalls",), cases=3, scouts=2, mirrors=1,
+                         policies=("let",), illustrative_episodes=0, ablations=str(tmp_path),
+                         ablation_cases=2)
+    ablated = [c for c in suite_cells(config) if c.policy == "marvel:no_ce"]
+    kinds = sorted((c.case.kind, c.case.tf, c.case.index) for c in ablated)
+    assert kinds == [("scout", None, 0), ("scout", None, 1), (TEAM, 1.0, 0), (TEAM, 1.0, 1)]

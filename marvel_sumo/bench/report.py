@@ -346,7 +346,9 @@ def _illustrative_section(results: Results) -> str:
 
 def _ablation_section(results: Results, folder: str) -> str:
     """(d): each variant against full MARVEL trained the same way (``<Network>_marvel.pt`` in
-    the ablation folder) where there is one, else against the shipped policy."""
+    the ablation folder) where there is one, else against the shipped policy — on the tf = 1.0
+    team cases (the paper's Table I) and on the scout missions (where a departure from DOT
+    pays)."""
     rows, trained = [], set()
     for network in sorted(results.team):
         variants = sorted(m for m in results.team[network].get(1.0, {}) if m.startswith(
@@ -356,19 +358,22 @@ def _ablation_section(results: Results, folder: str) -> str:
         trained |= {v.partition(":")[2] for v in variants}
         same = f"{MARVEL}:{MARVEL}"
         reference = same if same in variants else MARVEL
-        full = results.team_scores(network, 1.0, reference)
+        scouts = results.missions.get(SCOUT, {}).get(network, {})
         labels = [MARVEL] + ([same] if same in variants else []) + [
             v for v in variants if v != same]
         for label in labels:
-            scores = results.team_scores(network, 1.0, label)
             variant = label.partition(":")[2] or MARVEL
             name = ("marvel (shipped)" if label == MARVEL and reference != MARVEL else
                     "marvel (same training)" if label == same else variant)
-            diff = ("–" if label == reference or not full else
-                    _fmt(paired(scores, full), True))
+            cells = []
+            for scores, full in ((results.team_scores(network, 1.0, label),
+                                  results.team_scores(network, 1.0, reference)),
+                                 (scouts.get(label, {}), scouts.get(reference, {}))):
+                cells.append(_fmt(estimate(list(scores.values()))) if scores else "–")
+                cells.append("–" if label == reference or not full or not scores else
+                             _fmt(paired(scores, full), True))
             paper = "–" if name == "marvel (shipped)" else PAPER_ABLATIONS.get(variant, "–")
-            rows.append(f"| {network} | {name} | {_fmt(estimate(list(scores.values())))} | "
-                        f"{diff} | {paper} |")
+            rows.append(f"| {network} | {name} | " + " | ".join(cells) + f" | {paper} |")
     if not rows:
         return (f"Not run: no ablation checkpoints (`<Network>_<variant>.pt`) in `{folder}`. "
                 "Train them with `python tools/bench_marvel.py ablations --out "
@@ -376,9 +381,9 @@ def _ablation_section(results: Results, folder: str) -> str:
     missing = [v for v in PAPER_ABLATIONS if v != MARVEL and v not in trained]
     if missing:
         rows.append(f"\nNot run (no checkpoint in `{folder}`): {', '.join(missing)}.")
-    head = ["| network | variant (tf 1.0) | team SOTA | − full MARVEL, same training (paired) | "
-            "paper Table I |",
-            "|---|---|---|---|---|"]
+    head = ["| network | variant | teams, tf 1.0 | − full MARVEL, same training (paired) | "
+            "scout missions | − full MARVEL (paired) | paper Table I |",
+            "|---|---|---|---|---|---|---|"]
     return "\n".join(head + rows)
 
 

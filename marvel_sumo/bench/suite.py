@@ -14,7 +14,7 @@ from __future__ import annotations
 from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
-from marvel_sumo.bench.cases import (ILLUSTRATIVE, MIRROR, TEAM, TF_VALUES, Case,
+from marvel_sumo.bench.cases import (ILLUSTRATIVE, MIRROR, SCOUT, TEAM, TF_VALUES, Case,
                                      illustrative_cases, scout_cases, team_cases)
 from marvel_sumo.bench.cells import GRAPH, SUMO, Cell, file_digest
 from marvel_sumo.errors import MarvelError
@@ -96,8 +96,8 @@ class SuiteConfig:
         seed: the suite seed the teams and missions are drawn from.
         illustrative_episodes: episodes per illustrative cell (0: leave them out).
         ablations: a folder of ``<Network>_<variant>.pt`` checkpoints run on that network's
-            first ``ablation_cases`` tf = 1.0 team cases (absent folder: the report says "not
-            run").
+            first ``ablation_cases`` tf = 1.0 team cases and on its scout missions (where a
+            departure from DOT pays; absent folder: the report says "not run").
         sumo: also run ``sumo_policies`` in SUMO on the first ``sumo_cases`` tf = 1.0 team
             cases and the first ``sumo_scouts`` scout missions of ``sumo_networks`` (slow; off
             by default). The scout missions are where the methods' routes differ (on the first
@@ -225,8 +225,8 @@ def ablation_checkpoints(folder: str | Path, network: str) -> dict[str, Path]:
 
 def _ablation_cells(config: SuiteConfig, network: str, cases: list[Case]) -> list[Cell]:
     variants = ablation_checkpoints(config.ablations, network)
-    chosen = [c for c in cases if c.kind == TEAM and c.tf == 1.0
-              and c.index < config.ablation_cases]
+    chosen = [c for c in cases if (c.kind == TEAM and c.tf == 1.0
+                                   and c.index < config.ablation_cases) or c.kind == SCOUT]
     return [_cell(case, MARVEL, config.episodes, label=f"{MARVEL}:{variant}", checkpoint=path)
             for variant, path in variants.items() for case in chosen]
 
