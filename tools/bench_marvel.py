@@ -154,10 +154,10 @@ def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
     of the passes with ``passes``; MARVEL's under ``marvel_key``, which names its checkpoint's
     digest), so re-running after retraining only evaluates MARVEL again. The ``costly``
     policies run only the first ``costly_episodes`` episodes of each job (when that is fewer);
-    MARVEL's difference from them is paired on those episodes. With ``passes``, prints the detour share of
-    MARVEL and of the policies in ``detours``, from the same episodes as their scores; with
-    ``split`` (a label and a boolean per episode), also among the episodes where it holds and
-    where it does not.
+    MARVEL's difference from them is paired on those episodes. With ``passes``, prints the
+    detour share of MARVEL and of the policies in ``detours``, from the same episodes as their
+    scores; with ``split`` (a label and a boolean per episode), also among the episodes where
+    it holds and where it does not.
     """
     scores: dict[str, np.ndarray] = {}
     passed: dict[str, np.ndarray | None] = {}
@@ -258,9 +258,12 @@ def _heldout_jobs(args, kind: str, tf: float | None
 def heldout(args) -> None:
     torch.set_num_threads(1)
     names = [*args.policies, *args.extra, CLAIRVOYANT]
-    checkpoint = Path(args.checkpoint or f"policy/{args.network}.pt")
     marvel, marvel_key = None, "marvel"
-    if args.marvel:
+    if args.marvel:  # the checkpoint, resolved now: its digest names MARVEL's cached scores
+        from marvel_sumo.marvel.policy import shipped_checkpoint
+        network = open_network(args.network)
+        checkpoint = Path(args.checkpoint) if args.checkpoint else shipped_checkpoint(
+            Scenario(name=args.network, network=network, robots=()))
         if not checkpoint.is_file():
             raise SystemExit(f"{checkpoint}: no such checkpoint file")
         marvel = PolicySpec("marvel", {"checkpoint": str(checkpoint)})

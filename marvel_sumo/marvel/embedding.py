@@ -112,8 +112,8 @@ def dijkstra_chains(scenario: Scenario, destination: int, blocked: np.ndarray | 
                     starts: np.ndarray | None = None) -> list[list[str]]:
     """The least-μ path from every node (or every node of ``starts``) that reaches
     ``destination`` (zones: their first step). The walk runs on Python lists (the
-    predecessor array and the node tokens), not numpy scalars: an update's corpus on Winnipeg
-    takes about a millisecond instead of ten."""
+    predecessor array and the node tokens), not numpy scalars: on Winnipeg a call, Dijkstra
+    included, takes about 6 ms instead of 15."""
     net = scenario.network
     mu, pred = scenario.reverse_graph.cost_to_go(scenario.mu, destination, blocked)
     successor = pred.tolist()
