@@ -28,7 +28,8 @@ _ZIP_MAGIC = b"PK\x03\x04"
 _MODEL_FIELDS = {"node_dim": (int, 1), "hidden": (int, 1), "heads": (int, 1), "layers": (int, 1),
                  "attention": (bool, None), "embedding": (str, None), "dim": (int, 1),
                  "embedding_seed": (int, 0)}
-#: Fields later cards add (older cards: the default, which is what they were trained with).
+#: Fields later cards add, with the value every older card was trained with (fixed: it does
+#: not follow later changes of `TrainConfig`'s defaults).
 _OPTIONAL_MODEL_FIELDS = {"embedding_starts": (int, 1, 150), "dot_bins": (int, 1, 500)}
 
 

@@ -365,7 +365,8 @@ def _blocked(scenario: Scenario, closed: tuple[int, ...]) -> np.ndarray | None:
     return blocked
 
 
-def make_embedding(kind: str, dim: int = 128, seed: int = 0, starts: int = 150):
+def make_embedding(kind: str, dim: int = 128, seed: int = 0,
+                   starts: int = IncrementalEmbedding.starts):
     """``"incremental"`` or ``"adaptive"`` (the method; warm-started or refitted updates) or
     ``"node2vec"`` (the ablation); ``starts``: the incremental updates' chain starts per
     destination."""

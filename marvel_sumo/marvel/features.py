@@ -97,7 +97,8 @@ class FeatureBuilder:
 
     def __init__(self, scenario: Scenario, embedding, hops: int,
                  tables: ToGoCache | None = None,
-                 choice_features: tuple[str, ...] = CHOICE_FEATURES, dot_bins: int = 500
+                 choice_features: tuple[str, ...] = CHOICE_FEATURES,
+                 dot_bins: int = DOT.max_bins
                  ) -> None:
         net = scenario.network
         unknown = sorted(set(choice_features) - set(CHOICE_FEATURES))
