@@ -199,6 +199,17 @@ def test_workers_give_the_in_process_results(b_first, illustrative):
     assert summary["engine"] == "sumo" and summary["episodes"] == 4
 
 
+def test_replayed_episodes_are_the_simulated_ones(b_first, illustrative, tmp_path):
+    live = SumoEngine(bundle=str(illustrative.directory))
+    replaying = SumoEngine(bundle=str(illustrative.directory), replays=str(tmp_path))
+    for seed in range(3):
+        for name in ("let", "reliable", "marvel"):
+            assert replaying.run_episode(b_first, PolicySpec(name).build(), seed) == \
+                live.run_episode(b_first, PolicySpec(name).build(), seed)
+    assert replaying.replayed(b_first) > 0, "let and reliable drive alike on some episodes"
+    assert live.replayed(b_first) == 0
+
+
 MEMORY_SCRIPT = """
 import json, sys, psutil
 from marvel_sumo.engine.sumo import SumoEngine

@@ -90,17 +90,22 @@ class Cell:
         return digest(self.definition())
 
 
-def run_cell(cell: Cell) -> tuple[dict, np.ndarray]:
+def run_cell(cell: Cell, replays: str | None = None) -> tuple[dict, np.ndarray]:
     """Run ``cell``: its record (plain data) and its on-time matrix (episodes × robots, uint8).
 
     A policy that cannot be built for the case (a `MarvelError`, such as a missing checkpoint)
     gives an ``unavailable`` record with the reason and an empty matrix; anything else raises.
+    ``replays``: a folder where SUMO cells record their episodes and reuse those another policy
+    recorded (:mod:`marvel_sumo.engine.replay`: the same results, fewer simulations); the
+    record counts the reused episodes (``replayed``).
     """
     record = {"key": cell.key, "definition": cell.definition(), "status": OK}
     if cell.unavailable:
         return {**record, "status": UNAVAILABLE, "reason": cell.unavailable}, _empty()
     scenario = cell.case.build()
-    engine = _engine(cell)
+    engine = _engine(cell, replays)
+    replayed = getattr(engine, "replayed", lambda _: 0)
+    replayed_before = replayed(scenario)
     seeds = list(episode_seeds(cell.seed, cell.episodes))
     on_time = np.zeros((cell.episodes, len(scenario.robots)), dtype=np.uint8)
     decisions, failures = 0, Counter()
@@ -125,6 +130,7 @@ def run_cell(cell: Cell) -> tuple[dict, np.ndarray]:
             "robot_sota": on_time.mean(axis=0).tolist(),
             "all_on_time": float(on_time.all(axis=1).mean()),
             "failures": dict(failures), "decisions": int(decisions), "wall_s": wall,
+            **({"replayed": replayed(scenario) - replayed_before} if cell.engine == SUMO else {}),
             "first_episode_s": first,
             "decisions_per_s": decisions / wall if wall > 0 else None}, on_time
 
@@ -133,9 +139,9 @@ def _empty() -> np.ndarray:
     return np.zeros((0, 0), dtype=np.uint8)
 
 
-def _engine(cell: Cell):
+def _engine(cell: Cell, replays: str | None = None):
     if cell.engine == SUMO:
         from marvel_sumo.engine.sumo import SumoEngine
-        return SumoEngine(**dict(cell.engine_options))
+        return SumoEngine(**dict(cell.engine_options), replays=replays)
     from marvel_sumo.engine.graph import GraphEngine
     return GraphEngine()

@@ -11,6 +11,7 @@ from __future__ import annotations
 import logging
 from collections import defaultdict
 from dataclasses import dataclass
+from functools import partial
 from typing import Callable, Iterable
 
 from tqdm import tqdm
@@ -63,7 +64,8 @@ def run_cells(cells: Iterable[Cell], store: CellStore, workers: int = 1, progres
                "work [{elapsed}<{remaining}]{postfix}")
     computed = 0
     try:
-        for cell, (record, on_time) in run_unordered(run_cell, pending, workers):
+        run = partial(run_cell, replays=str(store.folder / "replays"))
+        for cell, (record, on_time) in run_unordered(run, pending, workers):
             store.put({**record, "commit": store.commit}, on_time)
             computed += 1
             bar.update(round(cell_weight(cell)))

@@ -101,7 +101,9 @@ class SuiteConfig:
         sumo: also run ``sumo_policies`` in SUMO on the first ``sumo_cases`` tf = 1.0 team
             cases and the first ``sumo_scouts`` scout missions of ``sumo_networks`` (slow; off
             by default). The scout missions are where the methods' routes differ (on the first
-            team cases every method took the same routes).
+            team cases every method took the same routes). A SUMO episode in which a policy
+            would decide exactly as another one did on the same seed is not simulated again
+            (the run folder's ``replays/``, :mod:`marvel_sumo.engine.replay`).
         sumo_bundle: the bundle folder the SUMO cells run in (e.g. one converted with
             ``--match-times equilibrium``, whose link times are the cost model's); None: the
             network's shipped or cached bundle at ``sumo_demand_scale``.
@@ -126,9 +128,9 @@ class SuiteConfig:
     sumo: bool = False
     sumo_networks: tuple[str, ...] = ("SiouxFalls",)
     sumo_cases: int = 2
-    sumo_scouts: int = 2
+    sumo_scouts: int = 4
     sumo_episodes: int = 20
-    sumo_policies: tuple[str, ...] = ("let", "reliable", "hop", "marvel")
+    sumo_policies: tuple[str, ...] = ("let", "reliable", "hop", "dot", "marvel")
     sumo_demand_scale: float | None = None
     sumo_bundle: str | None = None
 

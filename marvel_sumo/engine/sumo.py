@@ -34,6 +34,7 @@ process; :meth:`SumoEngine.episodes` runs episodes in parallel in worker process
 
 from __future__ import annotations
 
+import hashlib
 import logging
 import weakref
 from dataclasses import dataclass, field, replace
@@ -45,6 +46,7 @@ import numpy as np
 from marvel_sumo.backends import episodes_on, make_backend
 from marvel_sumo.engine.graph import allowed_choices
 from marvel_sumo.engine.knowledge import Knowledge
+from marvel_sumo.engine.replay import Replays
 from marvel_sumo.engine.observation import (ARRIVED, DECIDING, FAILED, MOVING, Observation, TeamView,
                                             policy_seed)
 from marvel_sumo.engine.result import (LATE, STEP_LIMIT, STRANDED, TIME_BOUND, EpisodeResult,
@@ -56,7 +58,7 @@ from marvel_sumo.sumo.bundle import Bundle, shipped_bundle
 from marvel_sumo.sumo.convert import cached_bundle, fingerprint
 from marvel_sumo.sumo.plainxml import write_edge_data
 from marvel_sumo.sumo.session import (STEP_LENGTH_S, Simulation, close_edges, edge_is_open,
-                                      successors, sumo_command)
+                                      libsumo_module, successors, sumo_command)
 from marvel_sumo.sumo.warm import episode_options, warm_state
 
 log = logging.getLogger(__name__)
@@ -123,6 +125,10 @@ class _NetView:
 
 
 _VIEWS: dict[tuple[str, str], _NetView] = {}
+_REPLAYS: dict[tuple[str, str], Replays] = {}
+#: The engine's fields an episode depends on (the bundle itself by its identity).
+_EPISODE_FIELDS = ("background", "robot_speed_dev", "lookahead_m", "warmup_s",
+                   "time_bound_factor", "max_steps")
 _DIGESTS: weakref.WeakKeyDictionary = weakref.WeakKeyDictionary()
 
 
@@ -146,6 +152,11 @@ class SumoEngine:
         keep: a folder for SUMO's own outputs per episode (tripinfo, edge data).
         fcd: a folder for the robots' floating-car data and vehroutes per episode.
         gui: run in sumo-gui through TraCI (one episode at a time; needs a display).
+        replays: a folder of recorded episodes (:mod:`marvel_sumo.engine.replay`): a policy
+            that would make exactly the decisions of an episode recorded there on the same
+            seed gets that episode's result without a simulation; every simulated episode is
+            recorded. Results are the same as without it. Ignored with ``keep``, ``fcd`` or
+            ``gui`` (they need the simulation's own outputs).
     """
 
     bundle: str | None = None
@@ -160,6 +171,7 @@ class SumoEngine:
     keep: str | None = None
     fcd: str | None = None
     gui: bool = False
+    replays: str | None = None
     name: str = "sumo"
 
     def __post_init__(self) -> None:
@@ -209,6 +221,27 @@ class SumoEngine:
     # -- one episode -----------------------------------------------------------------------
     def run_episode(self, scenario: Scenario, policy, episode_seed: int) -> EpisodeResult:
         """One episode of ``policy`` on ``scenario`` in SUMO, the truth drawn from the seed."""
+        if self.replays and not (self.keep or self.fcd or self.gui):
+            return self._replays(scenario).run(scenario, policy, episode_seed, self._simulate)
+        return self._simulate(scenario, policy, episode_seed)
+
+    def _replays(self, scenario: Scenario) -> Replays:
+        """The recorded episodes of this engine's setting on ``scenario``'s bundle."""
+        bundle = self.resolve_bundle(scenario)
+        setting = {name: getattr(self, name) for name in _EPISODE_FIELDS}
+        setting.update(bundle=f"{bundle.name}-{bundle.identity}", sumo=libsumo_module().__version__)
+        key = hashlib.sha256(repr(sorted(setting.items())).encode()).hexdigest()[:16]
+        replays = _REPLAYS.get((self.replays, key))
+        if replays is None:
+            replays = _REPLAYS[(self.replays, key)] = Replays(self.replays, key)
+        return replays
+
+    def replayed(self, scenario: Scenario) -> int:
+        """Episodes of ``scenario`` this process took from recorded ones so far (0 without
+        ``replays``)."""
+        return self._replays(scenario).replayed if self.replays else 0
+
+    def _simulate(self, scenario: Scenario, policy, episode_seed: int) -> EpisodeResult:
         view = self._view(scenario)
         is_open = sample_open(scenario, episode_seed)
         start = []
