@@ -424,7 +424,24 @@ def _sumo_section(results: Results) -> str:
             "| network | missions | method | cases × episodes | graph engine | SUMO | SUMO − "
             "graph (paired seeds) | MARVEL − method, graph | MARVEL − method, SUMO |",
             "|---|---|---|---|---|---|---|---|---|"]
-    return "\n".join(head + rows)
+    return "\n".join(head + rows + ["", _sumo_cost(results)])
+
+
+def _sumo_cost(results: Results) -> str:
+    """What the SUMO cells cost, and how many of their episodes were replays."""
+    cells = [c for c in results.cells if c.ok and c.engine == SUMO]
+    episodes = sum(len(c.on_time) for c in cells)
+    minutes = sum(c.record["wall_s"] for c in cells) / 60
+    counted = [c for c in cells if "replayed" in c.record]
+    text = (f"The {len(cells)} SUMO cells ran {episodes} episodes in {minutes:.0f} cell-minutes "
+            f"of one core")
+    if not counted:
+        return text + "."
+    replayed = sum(c.record["replayed"] for c in counted)
+    return (text + f"; {replayed} of the {sum(len(c.on_time) for c in counted)} episodes of "
+            f"the {len(counted)} cells that record it were another method's recorded SUMO "
+            "episode that this method drives decision for decision, taken as they are instead "
+            "of simulated again (`marvel_sumo/engine/replay.py`: the same results).")
 
 
 def _sumo_headline(results: Results) -> list[str]:
