@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import contextlib
 import sys
+import tempfile
 import time
 
 from marvel_sumo import validate
@@ -59,6 +60,12 @@ def run(args) -> int:
 
 
 def _run(args) -> dict:
+    # SUMO episodes one policy drives exactly as another did are not simulated twice
+    with tempfile.TemporaryDirectory(prefix="marvel-demo-replays-") as replays:
+        return _explain(args, SumoEngine(replays=replays))
+
+
+def _explain(args, engine: SumoEngine) -> dict:
     started = time.perf_counter()
     scenario = load_scenario(SHIPPED / SCENARIO)
     print(f"Scenario {scenario.name}: robot B has priority; costs and budgets are SUMO's own "
@@ -66,7 +73,6 @@ def _run(args) -> dict:
     for i in range(len(scenario.robots)):
         print("  " + scenario.describe_robot(i))
     print("  Edge 13->4 is closed with probability 0.5; it is revealed when a robot reaches 13.")
-    engine = SumoEngine()
     bundle = engine.prepare(scenario)
     mismatch = cost_model_mismatch(scenario, bundle)
     print(f"  SUMO bundle {bundle.directory} ({bundle.document['demand']['trips']} background "

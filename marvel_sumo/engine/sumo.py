@@ -237,8 +237,8 @@ class SumoEngine:
         return replays
 
     def replayed(self, scenario: Scenario) -> int:
-        """Episodes of ``scenario`` this process took from recorded ones so far (0 without
-        ``replays``)."""
+        """Episodes this process has taken from recorded ones so far, in this engine's setting
+        on ``scenario``'s bundle (0 without ``replays``)."""
         return self._replays(scenario).replayed if self.replays else 0
 
     def _simulate(self, scenario: Scenario, policy, episode_seed: int) -> EpisodeResult:
