@@ -312,7 +312,7 @@ def test_sumo_section_gives_marvel_s_lead_in_both_engines(tmp_path, monkeypatch)
     # every SUMO episode was simulated once and recorded, or taken from another's record
     replayed = sum(store.record(c.key)["replayed"] for c in cells if c.engine == SUMO)
     assert len(list((tmp_path / "replays").rglob("*.pkl"))) == 8 - replayed
-    assert f"; {replayed} of the 8 episodes of the 2 cells that record it" in text
+    assert "The 2 SUMO cells ran 8 episodes in" in text and f"; {replayed} of them were" in text
 
 
 def test_ablations_run_on_the_tf_1_teams_and_the_scout_missions(tmp_path, networks_dir):

@@ -438,10 +438,12 @@ def _sumo_cost(results: Results) -> str:
     if not counted:
         return text + "."
     replayed = sum(c.record["replayed"] for c in counted)
-    return (text + f"; {replayed} of the {sum(len(c.on_time) for c in counted)} episodes of "
-            f"the {len(counted)} cells that record it were another method's recorded SUMO "
-            "episode that this method drives decision for decision, taken as they are instead "
-            "of simulated again (`marvel_sumo/engine/replay.py`: the same results).")
+    among = ("them" if len(counted) == len(cells) else
+             f"the {sum(len(c.on_time) for c in counted)} episodes of the {len(counted)} cells "
+             "that count them")
+    return (text + f"; {replayed} of {among} were another method's recorded SUMO episode that "
+            "this method drives decision for decision, taken as they are instead of simulated "
+            "again (`marvel_sumo/engine/replay.py`: the same results).")
 
 
 def _sumo_headline(results: Results) -> list[str]:
