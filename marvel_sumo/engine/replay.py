@@ -9,10 +9,13 @@ same, the engine would have run exactly the recorded episode for it, and the rec
 *is* its result: nothing is approximated. At the first different answer the episode is run for
 real (and recorded in turn).
 
+It holds for a policy whose decisions depend only on its reset seed and what it is shown (every
+shipped one: none reads a clock, and what some keep across episodes are caches that do not
+change a decision).
 This pays where the engine costs far more than the policy: a SUMO episode with background
 traffic is seconds of simulation, a decision of the policies compared in it milliseconds, and
-on the suite's SUMO missions about half the (policy, episode) pairs repeat another policy's
-episode. The observations are replayed into one `Knowledge` and one `TeamView` updated in place,
+on the suite's SUMO missions 337 of the 600 (policy, episode) pairs repeat another policy's
+episode (five methods, 6 missions × 20 seeds). The observations are replayed into one `Knowledge` and one `TeamView` updated in place,
 as the engine's are, so a policy that keeps a reference to them sees what it would have seen.
 
 Records live in a folder, one file per (engine setting, scenario, seed, decision sequence),
@@ -125,7 +128,7 @@ class Replays:
 
     def __init__(self, folder: str | Path, setting: str) -> None:
         self.folder = Path(folder) / setting
-        self.loaded: dict[str, dict[str, tuple[list[Decision], EpisodeResult]]] = {}
+        self.loaded: dict[str, dict[str, tuple[list[Decision], EpisodeResult] | None]] = {}
         self.replayed = self.simulated = 0
 
     def _records(self, scenario_key: str, seed: int) -> dict:
@@ -134,6 +137,7 @@ class Replays:
         folder = self.folder / scenario_key
         for path in sorted(folder.glob(f"{seed:x}.*.pkl")) if folder.is_dir() else ():
             if path.name not in records:
+                records[path.name] = None  # unusable (another format, damaged) unless read
                 try:
                     document = pickle.loads(path.read_bytes())
                     if document["format"] == FORMAT:
@@ -146,10 +150,10 @@ class Replays:
             simulate: Callable[[Scenario, object, int], EpisodeResult]) -> EpisodeResult:
         """``policy``'s episode ``seed``: a recorded one it agrees with, else ``simulate``'d."""
         scenario_key = scenario_digest(scenario)
-        for decisions, result in self._records(scenario_key, seed).values():
-            if agrees(policy, scenario, seed, decisions):
+        for record in self._records(scenario_key, seed).values():
+            if record is not None and agrees(policy, scenario, seed, record[0]):
                 self.replayed += 1
-                return copy.deepcopy(result)
+                return copy.deepcopy(record[1])
         recorder = Recorder(policy)
         result = simulate(scenario, recorder, seed)
         self.simulated += 1
