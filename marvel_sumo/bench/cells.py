@@ -104,8 +104,8 @@ def run_cell(cell: Cell, replays: str | None = None) -> tuple[dict, np.ndarray]:
         return {**record, "status": UNAVAILABLE, "reason": cell.unavailable}, _empty()
     scenario = cell.case.build()
     engine = _engine(cell, replays)
-    replayed = getattr(engine, "replayed", lambda _: 0)
-    replayed_before = replayed(scenario)
+    replayed = engine.replayed if cell.engine == SUMO else None
+    replayed_before = replayed(scenario) if replayed else 0
     seeds = list(episode_seeds(cell.seed, cell.episodes))
     on_time = np.zeros((cell.episodes, len(scenario.robots)), dtype=np.uint8)
     decisions, failures = 0, Counter()
@@ -130,7 +130,7 @@ def run_cell(cell: Cell, replays: str | None = None) -> tuple[dict, np.ndarray]:
             "robot_sota": on_time.mean(axis=0).tolist(),
             "all_on_time": float(on_time.all(axis=1).mean()),
             "failures": dict(failures), "decisions": int(decisions), "wall_s": wall,
-            **({"replayed": replayed(scenario) - replayed_before} if cell.engine == SUMO else {}),
+            **({"replayed": replayed(scenario) - replayed_before} if replayed else {}),
             "first_episode_s": first,
             "decisions_per_s": decisions / wall if wall > 0 else None}, on_time
 

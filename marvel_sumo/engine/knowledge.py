@@ -69,6 +69,15 @@ class Knowledge:
         """A read-only view for policies: it follows every reveal but cannot make one."""
         return KnowledgeView(self)
 
+    def restore(self, saved: "Knowledge") -> None:
+        """Take ``saved``'s state (a `copy` made earlier) in place: the arrays a policy may hold
+        (``state``) stay the same objects, as they do across reveals."""
+        self._state[:] = saved.state
+        self.version = saved.version
+        self.closed_key, self.revealed_key = saved.closed_key, saved.revealed_key
+        self._closed[:] = saved._closed
+        self._revealed[:] = saved._revealed
+
     def copy(self) -> "Knowledge":
         other = Knowledge.__new__(Knowledge)
         other._set_state(self._state.copy())

@@ -88,7 +88,7 @@ def agrees(policy, scenario: Scenario, seed: int, decisions: list[Decision]) -> 
     knowledge = Knowledge(scenario.p)
     team = TeamView(scenario)
     for d in decisions:
-        _restore(knowledge, d.knowledge)
+        knowledge.restore(d.knowledge)
         team.node[:], team.next_node[:], team.since[:] = d.team[0], d.team[1], d.team[2]
         team.status[:] = d.team[3]
         obs = Observation(scenario=scenario, robot=d.robot, node=d.node, time=d.time,
@@ -97,15 +97,6 @@ def agrees(policy, scenario: Scenario, seed: int, decisions: list[Decision]) -> 
         if int(policy.decide(obs)) != d.edge:
             return False
     return True
-
-
-def _restore(knowledge: Knowledge, saved: Knowledge) -> None:
-    """Make ``knowledge`` (the replay's one object) hold ``saved``'s state, in place."""
-    knowledge._state[:] = saved.state
-    knowledge.version = saved.version
-    knowledge.closed_key, knowledge.revealed_key = saved.closed_key, saved.revealed_key
-    knowledge._closed[:] = saved._closed
-    knowledge._revealed[:] = saved._revealed
 
 
 def scenario_digest(scenario: Scenario) -> str:
