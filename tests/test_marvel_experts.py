@@ -4,9 +4,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from helpers import at_node_10
+from helpers import at_node_10, random_scenario
 
 from marvel_sumo.engine import GraphEngine, Knowledge
+from marvel_sumo.marvel.let_steps import LetStepsCache
 from marvel_sumo.marvel.rollout import TeamRollout
 from marvel_sumo.policies.base import PolicySpec
 from marvel_sumo.policies.expert import Expert, ToGoCache
@@ -49,3 +50,81 @@ def test_paper_expert_scores_are_on_the_team_scale(b_first):
     expert.reset(b_first, 0)
     scores = expert.scores(at_node_10(b_first))
     assert np.all((scores >= 0) & (scores <= 1))
+
+
+class _Values:
+    """Wraps a rollout and keeps the choice values of every decision it makes."""
+
+    def __init__(self, rollout: TeamRollout) -> None:
+        self.rollout, self.name, self.values = rollout, rollout.name, []
+
+    def reset(self, scenario, seed) -> None:
+        self.rollout.reset(scenario, seed)
+
+    def decide(self, obs) -> int:
+        if len(obs.choices) > 1:
+            self.values.append(self.rollout.values(obs))
+        return self.rollout.decide(obs)
+
+
+def _rollout_values(scenarios, stretches: bool, episodes: int) -> list[np.ndarray]:
+    engine = GraphEngine()
+    kept = []
+    for scenario in scenarios:
+        rollout = TeamRollout(samples=6, scouts=1)
+        rollout.stretches = stretches
+        recorder = _Values(rollout)
+        for seed in range(episodes):
+            engine.run_episode(scenario, recorder, seed)
+        kept += recorder.values
+    return kept
+
+
+def _same_values(scenarios, episodes: int) -> None:
+    walked = _rollout_values(scenarios, True, episodes)
+    stepped = _rollout_values(scenarios, False, episodes)
+    assert len(walked) == len(stepped) > 0
+    for a, b in zip(walked, stepped):
+        assert np.array_equal(a, b)  # to the last bit
+
+
+def test_rollout_walks_uneventful_stretches_exactly_as_step_by_step(b_first, a_first):
+    # robots cross each other's reveals mid-stretch on these: the re-planning after news
+    _same_values([b_first, a_first, *(random_scenario(seed, nodes=14, robots=3)
+                                      for seed in range(6))], episodes=4)
+
+
+def test_rollout_stretches_on_siouxfalls_scout_missions(networks_dir):
+    from marvel_sumo.network import open_network
+    from marvel_sumo.scenario.missions import mission_and_situation
+    from marvel_sumo.scenario.model import Scenario
+
+    network = open_network(str(networks_dir / "SiouxFalls"))
+    base = Scenario(name="SiouxFalls", network=network, robots=())
+    scenarios = [mission_and_situation(base, "scout", seed)[0] for seed in (3, 4)]
+    _same_values(scenarios, episodes=2)
+
+
+def test_let_steps_are_the_argmin_over_the_open_out_edges():
+    scenario = random_scenario(11, nodes=16)
+    net = scenario.network
+    tables = ToGoCache(scenario)
+    steps = LetStepsCache(tables)
+    rng = np.random.default_rng(0)
+    for _ in range(20):
+        closed = tuple(sorted(int(e) for e in rng.choice(net.num_edges, 5, replace=False)))
+        target = int(rng.integers(net.num_nodes))
+        state = np.zeros(net.num_edges, dtype=np.int8)
+        state[list(closed)] = 2  # CLOSED
+        tree = tables.tree(target, closed, state)
+        made = steps.get(target, closed)
+        for node in range(net.num_nodes):
+            out = net.out_of(node)
+            open_ = out[state[out] != 2]
+            total = scenario.mu[open_] + tree.mu[net.head[open_]]
+            edge, head, best = made.step(node, state.tolist())
+            if len(open_) == 0 or not np.isfinite(total.min()):
+                assert edge == -1 and head == -1 and best == np.inf
+            else:
+                k = int(np.argmin(total))
+                assert (edge, head, best) == (int(open_[k]), int(net.head[open_[k]]), total[k])

@@ -5,6 +5,7 @@
                                               [--plot FILE.png]
     python tools/bench_marvel.py heldout [--network SiouxFalls] [--kind random|scout|mirror]
                                          [--teams 20] [--episodes 100] [--checkpoint FILE]
+                                         [--cache DIR] [--workers W]
     python tools/bench_marvel.py ablations [--train-episodes 3000] [--out DIR]   # Table I
 
 ``heldout`` measures generalisation: missions (random teams per budget factor, or scout / mirror
@@ -33,6 +34,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
+from marvel_sumo.backends.process_pool import ProcessPool  # noqa: E402
 from marvel_sumo.engine import GraphEngine  # noqa: E402
 from marvel_sumo.engine.world import World  # noqa: E402
 from marvel_sumo.bench.plots import share_by_time  # noqa: E402
@@ -113,13 +115,14 @@ def spec_of(text: str) -> PolicySpec:
 Passes = list[tuple[int, int]] | None
 
 
-def _outcomes(jobs: list[tuple[Scenario, list[int]]], spec: PolicySpec, passes: Passes
-              ) -> tuple[np.ndarray, np.ndarray | None]:
+def _outcomes(jobs: list[tuple[Scenario, list[int]]], spec: PolicySpec, passes: Passes,
+              backend=None) -> tuple[np.ndarray, np.ndarray | None]:
     """Team scores over all jobs' episodes and, with ``passes``, whether each episode's robot
-    passed its node — from one run of the episodes."""
+    passed its node — from one run of the episodes (on ``backend``'s workers, when given: the
+    same results)."""
     scores, passed = [], []
     for j, (scenario, seeds) in enumerate(jobs):
-        for r in run_episodes(scenario, spec, seeds):
+        for r in run_episodes(scenario, spec, seeds, backend=backend):
             scores.append(r.team_sota)
             if passes is not None:
                 robot, node = passes[j]
@@ -146,7 +149,8 @@ def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
              marvel: PolicySpec | None = None, cache: Path | None = None,
              passes: Passes = None, detours: tuple[str, ...] = (),
              split: tuple[str, np.ndarray] | None = None, marvel_key: str = "marvel",
-             costly: tuple[str, ...] = (), costly_episodes: int = 0) -> tuple[dict, dict]:
+             costly: tuple[str, ...] = (), costly_episodes: int = 0,
+             backend=None) -> tuple[dict, dict]:
     """Per policy: the concatenated per-episode team scores over all jobs (same seeds), and
     (with ``passes``) whether each episode's robot passed its node, else None.
 
@@ -187,7 +191,7 @@ def _compare(jobs: list[tuple[Scenario, list[int]]], names: list[str],
             scores[name] = np.load(stored)
             passed[name] = np.load(stored_passes) if wanted is not None else None
         else:
-            scores[name], passed[name] = _outcomes(run, specs[name], wanted)
+            scores[name], passed[name] = _outcomes(run, specs[name], wanted, backend)
             if stored is not None:
                 stored.parent.mkdir(parents=True, exist_ok=True)
                 np.save(stored, scores[name])
@@ -278,7 +282,8 @@ def heldout(args) -> None:
         _compare(jobs, names, marvel,
                  Path(args.cache) if args.cache else None, passes, tuple(args.policies),
                  marvel_key=marvel_key, costly=tuple(args.costly),
-                 costly_episodes=args.costly_episodes)
+                 costly_episodes=args.costly_episodes,
+                 backend=ProcessPool(args.workers) if args.workers > 1 else None)
 
 
 def ablations(args) -> None:
@@ -343,6 +348,8 @@ def main() -> None:
     p.add_argument("--costly-episodes", type=int, default=0,
                    help="episodes per mission of the --costly policies, paired with the "
                         "first ones of MARVEL's (0: all)")
+    p.add_argument("--workers", type=int, default=1,
+                   help="worker processes for the episodes (the same results)")
     p.set_defaults(func=heldout)
     p = sub.add_parser("ablations")
     p.add_argument("--train-episodes", type=int, default=3000)

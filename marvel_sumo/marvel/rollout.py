@@ -19,6 +19,11 @@ teammate's route (ranked by λ_j · (1 − p_e)), and then for its destination. 
 valued by its best continuation — the mean over the same sampled worlds, never a per-world
 maximum, so the value stays that of a policy that cannot see the future (a rollout with several
 base policies, Bertsekas, *Rollout algorithms*, 2005).
+
+Each run through a sampled world is `marvel_sumo.marvel.sampled_run.run_team`, on LET's steps
+kept per (target, known-closed set) (`marvel_sumo.marvel.let_steps`): the same values, to the
+last bit, as moving every robot one node at a time with a Dijkstra tree lookup per step, 3–5×
+faster (Winnipeg: 21 s per held-out scout episode, against 93 s).
 """
 
 from __future__ import annotations
@@ -30,13 +35,13 @@ import numpy as np
 
 from marvel_sumo.engine.knowledge import CLOSED, OPEN, UNKNOWN
 from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
+from marvel_sumo.marvel.let_steps import LetStepsCache
+from marvel_sumo.marvel.sampled_run import TIME_BOUND, SampledWorld, Start, run_team
 from marvel_sumo.policies.expert import ToGoCache
-from marvel_sumo.policies.reliable import path_on_time
 from marvel_sumo.scenario.model import Scenario
 from marvel_sumo.validate import ranged
 
 _SEED_MASK = (1 << 63) - 1
-_TIME_BOUND = 2.0  # like the graph engine: a robot still travelling after 2·T_j has failed
 
 
 def stratified_uniforms(rng: np.random.Generator, shape: tuple[int, ...]) -> np.ndarray:
@@ -63,10 +68,10 @@ def start_events(obs: Observation, first: int, cost: np.ndarray
         elif team.status[j] == FAILED:
             continue
         elif j == obs.robot:
-            events.append((obs.time + cost[j, first], j, int(net.head[first])))
+            events.append((obs.time + cost[j][first], j, int(net.head[first])))
         elif team.next_node[j] >= 0:
             edge = net.edge(int(team.node[j]), int(team.next_node[j]))
-            events.append((max(obs.time, team.since[j] + cost[j, edge]), j,
+            events.append((max(obs.time, team.since[j] + cost[j][edge]), j,
                            int(team.next_node[j])))
         else:
             events.append((obs.time, j, int(team.node[j])))
@@ -93,7 +98,7 @@ def stops(scenario: Scenario, j: int, node: int, now: float, steps: int) -> bool
     in a zone it may not pass through (the graph engine's rules)."""
     net = scenario.network
     robot = scenario.robots[j]
-    return now > _TIME_BOUND * robot.budget or steps >= 4 * net.num_nodes or \
+    return now > TIME_BOUND * robot.budget or steps >= 4 * net.num_nodes or \
         bool(net.is_zone[node] and node != robot.origin)
 
 
@@ -115,6 +120,8 @@ class TeamRollout:
     scouts: int = ranged(2, 0)
     name: str = field(default="rollout", init=False)
     _tables: ToGoCache | None = field(default=None, init=False, repr=False)
+    _steps: LetStepsCache | None = field(default=None, init=False, repr=False)
+    stretches: bool = field(default=True, init=False, repr=False)  # False: step by step
     _seed: int = field(default=0, init=False, repr=False)
 
     @property
@@ -130,6 +137,8 @@ class TeamRollout:
     def reset(self, scenario: Scenario, seed: int) -> None:
         if self._tables is None or not self._tables.serves(scenario):
             self._tables = ToGoCache(scenario)
+        if self._steps is None or not self._steps.serves(scenario):
+            self._steps = LetStepsCache(self._tables)
         self._seed = int(seed) & _SEED_MASK
 
     def decide(self, obs: Observation) -> int:
@@ -178,66 +187,15 @@ class TeamRollout:
         costs = s.travel_time.quantile(s.mu, s.sigma, draws)
         targets = [-1] + self.scout_targets(obs)
         scores = np.zeros((len(targets), len(obs.choices), self.samples, len(s.robots)))
+        start = Start(known=obs.knowledge.state.tolist(), unknown_out=np.bincount(
+            s.network.tail[unknown], minlength=s.network.num_nodes).tolist())
         for m in range(self.samples):
             is_open = obs.knowledge.state != CLOSED
             is_open[unknown] = opens[m]
+            world = SampledWorld(is_open.tolist(), costs[m].tolist())
             for t, via in enumerate(targets):
                 for c, edge in enumerate(obs.choices):
-                    scores[t, c, m] = self._simulate(obs, int(edge), is_open, costs[m], via)
+                    score, events = start_events(obs, int(edge), world.cost)
+                    scores[t, c, m] = run_team(obs, self._steps, start, events, score, world,
+                                               via, self.stretches)
         return targets, scores
-
-    def _simulate(self, obs: Observation, first: int, is_open: np.ndarray, cost: np.ndarray,
-                  via: int = -1) -> list[float]:
-        """One rollout from the state ``obs`` sees, robot ``obs.robot`` taking ``first`` (and
-        then heading for ``via`` first, when given): each robot's λ_j·1[on time]."""
-        s = obs.scenario
-        net = s.network
-        state = obs.knowledge.state.copy()
-        closed_key = obs.knowledge.closed_key
-        score, events = start_events(obs, first, cost)
-        scored = [False] * len(s.robots)
-        steps = [0] * len(s.robots)
-        while events:
-            now, j, node = heapq.heappop(events)
-            robot = s.robots[j]
-            if node == robot.destination:
-                if not scored[j]:
-                    score[j] += robot.weight * (now <= robot.budget)
-                continue
-            _, closed_key = reveal_at(s, node, state, is_open, closed_key)
-            if stops(s, j, node, now, steps[j]):
-                continue
-            out = net.out_of(node)
-            edges = out[state[out] == OPEN]
-            if len(edges) == 0:
-                continue
-            target = robot.destination
-            if j == obs.robot and via >= 0:
-                if node == via:
-                    via = -1
-                else:
-                    target = via
-            tree = self._tables.tree(target, closed_key, state)
-            heads = net.head[edges]
-            total = s.mu[edges] + tree.mu[heads]
-            best = int(np.argmin(total))
-            if not np.isfinite(total[best]):
-                if target == robot.destination:
-                    continue
-                via, target = -1, robot.destination
-                tree = self._tables.tree(target, closed_key, state)
-                total = s.mu[edges] + tree.mu[heads]
-                best = int(np.argmin(total))
-                if not np.isfinite(total[best]):
-                    continue
-            edge = int(edges[best])
-            head = int(heads[best])
-            # (a scouting robot's route ahead is not fixed yet: it is scored on arrival)
-            if target == robot.destination and not scored[j] and \
-                    not (state[tree.path(net, head)] == UNKNOWN).any():
-                scored[j] = True
-                score[j] += robot.weight * float(path_on_time(
-                    robot.budget - now, total[best], s.sigma[edge] ** 2 + tree.var[head]))
-            steps[j] += 1
-            heapq.heappush(events, (now + cost[j, edge], j, head))
-        return score
