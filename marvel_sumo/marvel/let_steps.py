@@ -118,7 +118,8 @@ class LetStepsCache:
 
     A rollout meets the same few closed sets again and again, in world after world, so the
     cache holds as many as about 2²³ node entries allow (8066 on Winnipeg's 1040 nodes, about
-    1.2 GB when full; at least 1024): on Winnipeg that halves the Dijkstra runs of 1024.
+    0.9 GB when full; at least 1024): on one Winnipeg scout episode that halved the Dijkstra runs
+    (47,800 against 91,800 with 1024) and cut its time by a third.
     """
 
     def __init__(self, tables: ToGoCache, capacity: int | None = None) -> None:
