@@ -129,10 +129,6 @@ class LetStepsCache:
         self._steps: LRU[LetSteps] = LRU(capacity or max(1024, 2 ** 23 // nodes))
         self._num_edges = len(tables.scenario.mu)
 
-    def serves(self, scenario) -> bool:
-        """Same network, μ and p as its tables, and the same σ."""
-        return self.tables.serves(scenario) and self.tables.scenario.sigma is scenario.sigma
-
     def get(self, target: int, closed_key: tuple[int, ...]) -> LetSteps:
         return self._steps.get((target, closed_key), lambda: self._make(target, closed_key))
 

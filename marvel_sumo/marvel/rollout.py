@@ -137,7 +137,7 @@ class TeamRollout:
     def reset(self, scenario: Scenario, seed: int) -> None:
         if self._tables is None or not self._tables.serves(scenario):
             self._tables = ToGoCache(scenario)
-        if self._steps is None or not self._steps.serves(scenario):
+        if self._steps is None or self._steps.tables is not self._tables:
             self._steps = LetStepsCache(self._tables)
         self._seed = int(seed) & _SEED_MASK
 

@@ -109,10 +109,10 @@ class _Walk:
         self.score = score
         self.heap = [(t, j, node, 0) for t, j, node in events]
         heapq.heapify(self.heap)
-        pending = len(events)  # robots on their way and not scored yet
+        self.pending = len(events)  # robots on their way and not scored yet
         scored, due, destination = self.scored, self.due, self.destination
         heap = self.heap
-        while heap and pending:  # once every robot is scored, nothing can change a score
+        while heap and self.pending:  # once every robot is scored, nothing can change a score
             now, j, node, number = heapq.heappop(heap)
             if number != due[j]:
                 continue  # replaced when the team learned something
@@ -120,16 +120,14 @@ class _Walk:
             if node == destination[j]:
                 if not scored[j]:
                     score[j] += self.weight[j] * (now <= self.budget[j])
-                    pending -= 1
+                    self.pending -= 1
                 continue
             if self.unknown_out[node]:
                 self.reveal(now, j, node)
             edge, head = self.decide(now, j, node)
             if edge < 0:
-                pending -= not scored[j]
+                self.pending -= not scored[j]
                 continue  # failed or stranded
-            if scored[j] and self.just_scored:
-                pending -= 1
             self.walk(j, now + self.world.cost[j][edge], head)
         return score
 
@@ -169,8 +167,7 @@ class _Walk:
 
     def decide(self, now: float, j: int, node: int) -> tuple[int, int]:
         """Robot j's next edge and its head at ``node`` (−1, −1: failed or stranded), scoring
-        it when its route ahead is now fixed (``just_scored``)."""
-        self.just_scored = False
+        it when its route ahead is now fixed."""
         lists = self.lists
         if now > self.bound[j] or self.steps[j] >= self.max_steps or \
                 (lists.is_zone[node] and node != self.origin[j]):
@@ -198,7 +195,8 @@ class _Walk:
         # (a scouting robot's route ahead is not fixed yet: it is scored on arrival)
         if target == destination and not self.scored[j] and \
                 self.unknown_ahead_of(j, route, head) < 0:
-            self.scored[j] = self.just_scored = True
+            self.scored[j] = True
+            self.pending -= 1
             self.fixed[j] = route.fixed_chain(head, destination, self.state)
             self.score_fixed(j, now, edge, head, total, route)
         self.steps[j] += 1
@@ -229,26 +227,19 @@ class _Walk:
         lists, cost = self.lists, self.world.cost[j]
         destination, origin, bound = self.destination[j], self.origin[j], self.bound[j]
         unknown_out, is_zone, steps = self.unknown_out, lists.is_zone, self.steps[j]
-        fixed = self.fixed[j]
+        fixed = self.fixed[j]  # (a fixed route is the destination's; it is never re-planned)
+        via = self.via if j == self.decider else -1
+        target = via if via >= 0 else destination
+        route = self.route(target) if fixed is None else None
+        keeps_score = target == destination and not self.scored[j]
         stretch: list[tuple[float, int, int, int]] = []
-        if not self.stretches:
-            pass
-        elif fixed is not None:
-            head_of = lists.head
-            while node != destination and not unknown_out[node] and t <= bound and \
-                    steps < self.max_steps and not (is_zone[node] and node != origin):
+        while self.stretches and node != destination and not unknown_out[node] and \
+                t <= bound and steps < self.max_steps and \
+                not (is_zone[node] and node != origin) and node != via:
+            if fixed is not None:
                 edge = fixed[node]
-                steps += 1
-                t += cost[edge]
-                node = head_of[edge]
-        else:
-            via = self.via if j == self.decider else -1
-            target = via if via >= 0 else destination
-            route = self.route(target)
-            keeps_score = target == destination and not self.scored[j]
-            while node != destination and not unknown_out[node] and t <= bound and \
-                    steps < self.max_steps and not (is_zone[node] and node != origin) and \
-                    node != via:
+                head = lists.head[edge]
+            else:
                 edge, head, _ = route.step(node, self.state)
                 if edge < 0:
                     break  # stranded: an event
@@ -256,9 +247,9 @@ class _Walk:
                 if keeps_score and ahead < 0:
                     break  # scored here: an event
                 stretch.append((t, node, steps, ahead))
-                steps += 1
-                t += cost[edge]
-                node = head
+            steps += 1
+            t += cost[edge]
+            node = head
         self.steps[j] = steps
         self.stretch[j] = stretch or None
         self.push(j, t, node)

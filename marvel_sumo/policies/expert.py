@@ -31,7 +31,7 @@ from marvel_sumo.engine.knowledge import CLOSED, UNKNOWN, Knowledge
 from marvel_sumo.engine.observation import ARRIVED, FAILED, Observation
 from marvel_sumo.errors import MarvelError
 from marvel_sumo.policies.base import register
-from marvel_sumo.policies.lru import LRU
+from marvel_sumo.policies.lru import LRU, same_costs
 from marvel_sumo.scenario.model import Scenario
 from marvel_sumo.validate import ranged
 
@@ -132,10 +132,10 @@ class ToGoCache:
         self._var = scenario.sigma ** 2
 
     def serves(self, scenario: Scenario) -> bool:
-        """Same network, the same μ array and the same traversal probabilities."""
+        """Same network, μ and σ arrays (its trees carry Σσ²) and traversal probabilities."""
         mine = self.scenario
-        return (mine.network is scenario.network and mine.mu is scenario.mu
-                and (mine.p is scenario.p or np.array_equal(mine.p, scenario.p)))
+        return same_costs(mine, scenario) and (mine.p is scenario.p or
+                                               np.array_equal(mine.p, scenario.p))
 
     def tree(self, destination: int, closed_key: tuple, state: np.ndarray) -> ToGoTree:
         """The tree for ``destination`` when the edges in ``closed_key`` are known closed."""
